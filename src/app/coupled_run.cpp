@@ -21,6 +21,7 @@ CouplingSettings coupling_settings(const Case& c) {
   s.kernel.kernel_width = c.coupling.kernel_width;
   s.drag = drag_law_from_name(c.coupling.drag);
   s.min_fluid_fraction = c.coupling.min_fluid_fraction;
+  s.fluid_fraction_time = c.coupling.fluid_fraction_time;
   return s;
 }
 

@@ -144,6 +144,10 @@ Schema build_schema() {
   s.add_real("coupling.min_fluid_fraction", "",
              "lower bound of the fluid fraction; the solid volume clipped is reported", 0.3,
              between(0.05, 0.9));
+  s.add_real("coupling.fluid_fraction_time", "s",
+             "time constant of the filter through which the fluid's eps follows the particles' "
+             "(0 = none)",
+             5e-4, between(0.0, 1.0));
   s.add_integer("coupling.deposition_every",
                 "DEM steps between the particle deposits averaged over a coupling interval", 10,
                 between(1, 1e6));
@@ -329,6 +333,7 @@ Case build_case(const CaseFile& f) {
   cp.kernel_width = f.real("coupling.kernel_width");
   cp.min_fluid_fraction = f.real("coupling.min_fluid_fraction");
   cp.deposition_every = static_cast<int>(f.integer("coupling.deposition_every"));
+  cp.fluid_fraction_time = f.real("coupling.fluid_fraction_time");
   if (model_is_coupled(c.model) && t.coupling_interval % cp.deposition_every != 0)
     f.fail("coupling.deposition_every", "a divisor of time.coupling_interval");
   a.cell_size = f.has("average.cell_size")     ? f.real("average.cell_size")

@@ -54,9 +54,10 @@ struct TimeSpec {
 struct CouplingSpec {
   std::string drag = "beetstra";
   int sample_points = 29;
-  double kernel_width = 2.0;        // particle diameters: kernel sigma = w d / 2
-  double min_fluid_fraction = 0.3;  // eps is bounded below here
-  int deposition_every = 10;        // DEM steps between deposits of the interval's mean
+  double kernel_width = 2.0;          // particle diameters: kernel sigma = w d / 2
+  double min_fluid_fraction = 0.3;    // eps is bounded below here
+  int deposition_every = 10;          // DEM steps between deposits of the interval's mean
+  double fluid_fraction_time = 5e-4;  // s, filter of the fluid's eps (0 = none)
 };
 
 struct AverageSpec {

@@ -180,6 +180,17 @@ FlowStepInfo FluidCoupling::advance(const Particles& particles, double dt) {
     keep_solid_fraction(eps_new);
     locate(particles);
   }
+  // 1b. The fluid's eps follows the particles' eps through a first-order filter (implicit
+  //     Euler over dt): it keeps the charge's motion and removes the contact-scale jitter
+  //     whose d(eps)/dt would otherwise drive pressure spikes (docs/coupling.md section 5).
+  //     The drag keeps the particles' own eps.
+  std::vector<double> eps_fluid = eps_new;
+  if (settings_.fluid_fraction_time > 0.0 && flow_.porous()) {
+    const double follow = dt / (settings_.fluid_fraction_time + dt);
+    const std::vector<double>& before = flow_.fluid_fraction();
+    for (std::size_t c = 0; c < eps_fluid.size(); ++c)
+      eps_fluid[c] = before[c] + follow * (eps_new[c] - before[c]);
+  }
   {
     // 2. Drag coefficients from the fluid state u^n at the particles, and the fluid's
     //    implicit source from the same coefficients and kernel (docs/coupling.md section 4).
@@ -226,7 +237,7 @@ FlowStepInfo FluidCoupling::advance(const Particles& particles, double dt) {
             const std::size_t f = g.face(d, i, j, k);
             if (beta[d][f] == 0.0) continue;
             const std::size_t hi = g.cell(i, j, k), lo = hi - stride;
-            const double eps_face = 0.5 * (eps_new[hi] + eps_new[lo]);
+            const double eps_face = 0.5 * (eps_fluid[hi] + eps_fluid[lo]);
             coefficient[d][f] = beta[d][f] / eps_face;
             velocity[d][f] = beta_v[d][f] / beta[d][f];
           }
@@ -243,17 +254,17 @@ FlowStepInfo FluidCoupling::advance(const Particles& particles, double dt) {
     // 3. The fluid step, in equal sub-steps if its stability limit is below dt; eps goes
     //    linearly from the last step's value to the new one.
     ScopedStage timer(timers_, stage_fluid_);
-    const std::vector<double> eps_old = flow_.porous() ? flow_.fluid_fraction() : eps_new;
-    flow_.set_fluid_fraction(eps_new);
+    const std::vector<double> eps_old = flow_.porous() ? flow_.fluid_fraction() : eps_fluid;
+    flow_.set_fluid_fraction(eps_fluid);
     const double stable = flow_.stable_step();
     const int sub = std::max(1, static_cast<int>(std::ceil(dt / stable - 1e-9)));
-    std::vector<double> eps_sub(eps_new.size());
+    std::vector<double> eps_sub(eps_fluid.size());
     mean_velocity = make_face_field(g);
     for (int s = 1; s <= sub; ++s) {
       if (sub > 1) {
         const double w = static_cast<double>(s) / sub;
         for (std::size_t c = 0; c < eps_sub.size(); ++c)
-          eps_sub[c] = eps_old[c] + w * (eps_new[c] - eps_old[c]);
+          eps_sub[c] = eps_old[c] + w * (eps_fluid[c] - eps_old[c]);
         flow_.set_fluid_fraction(eps_sub);
       }
       const FlowStepInfo step = flow_.step(dt / sub);

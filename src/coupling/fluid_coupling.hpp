@@ -24,6 +24,9 @@ struct CouplingSettings {
   KernelOptions kernel;
   DragLaw drag = DragLaw::beetstra;
   double min_fluid_fraction = 0.3;  // eps is bounded below here; the clipped volume is counted
+  // Time constant (s) of the first-order filter through which the fluid's eps follows the
+  // particles' (docs/coupling.md section 5); 0 = none, the fluid takes the interval's mean.
+  double fluid_fraction_time = 5e-4;
 };
 
 // Sums over the particles of the last fluid step.

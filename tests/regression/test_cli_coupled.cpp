@@ -53,7 +53,10 @@ TEST(CliCoupled, TwoWayWritesEveryOutputAndResumesBitIdentical) {
   Scratch s;
   const fs::path d = s / "two_way", stopped = s / "stopped";
   // Long enough for the bed to settle (mill loading) and to show a shoulder and toe.
-  const std::string args = quick_args("two_way", 0.25, 0.35);
+  // With the fluid-fraction filter of the seed cases on, so that its state is checked across
+  // the resume too.
+  const std::string args =
+      quick_args("two_way", 0.25, 0.35) + " --set coupling.fluid_fraction_time=5e-4";
   const Result r = run("run " + args + " --out " + d.string());
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* f :
@@ -139,7 +142,8 @@ TEST(CliCoupled, BadCouplingInputIsRefusedInOneLine) {
   for (const std::string& bad :
        {std::string("--set coupling.drag=stokes"), std::string("--set coupling.sample_points=7"),
         std::string("--set coupling.deposition_every=7"),
-        std::string("--set coupling.min_fluid_fraction=0")}) {
+        std::string("--set coupling.min_fluid_fraction=0"),
+        std::string("--set coupling.fluid_fraction_time=-1")}) {
     const fs::path out = s / "bad";
     const Result r =
         run("run " + source + "/cases/quick/two_way.toml --out " + out.string() + " " + bad);
