@@ -61,6 +61,47 @@ ParticleGrid::ParticleGrid(const FluidGrid& grid, const OpenGeometry& geometry,
         queue.push_back(nb);
       }
   }
+  build_sweep_stencils();
+}
+
+// The diffusion's stencil per open cell, fixed with the geometry: open cells whose six faces
+// are whole and lead to open cells take the plain 7-point stencil; the others keep their six
+// neighbours (the cell itself where a face is closed or the grid ends) with the faces'
+// apertures (0 where closed), in the same order, so that each sweep sums the same terms.
+void ParticleGrid::build_sweep_stencils() {
+  const FluidGrid& g = grid_;
+  const std::array<int, 3> dims = g.cell_dims();
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const std::size_t c = g.cell(i, j, k);
+        if (geometry_.open[c] <= 0.0) continue;
+        const std::array<int, 3> ijk{i, j, k};
+        BoundaryStencil b{c, {}, {}};
+        bool whole = true;
+        for (int d = 0; d < 3; ++d) {
+          const std::size_t f = g.face(d, i, j, k);
+          for (int side = 0; side < 2; ++side) {
+            const int slot = 2 * d + side;
+            b.neighbour[slot] = c;
+            b.aperture[slot] = 0.0;
+            const bool inside = side == 0 ? ijk[d] > 0 : ijk[d] + 1 < dims[d];
+            if (inside) {
+              const std::size_t nb = side == 0 ? c - cell_stride(g, d) : c + cell_stride(g, d);
+              const double a = geometry_.aperture[d][side == 0 ? f : f + face_stride(g, d)];
+              if (a > 0.0 && geometry_.open[nb] > 0.0) {
+                b.neighbour[slot] = nb;
+                b.aperture[slot] = a;
+              }
+            }
+            whole = whole && b.aperture[slot] == 1.0;
+          }
+        }
+        if (whole)
+          interior_.push_back(c);
+        else
+          boundary_.push_back(b);
+      }
 }
 
 std::size_t ParticleGrid::cell_of(const Vec3& x) const {
@@ -124,35 +165,46 @@ double ParticleGrid::sample(const Vec3& centre, double radius,
 }
 
 void ParticleGrid::smooth(std::vector<double>& field) const {
+  if (sweeps_ == 0) return;
   const FluidGrid& g = grid_;
-  std::vector<double> next(field.size());
+  const std::ptrdiff_t sy = g.nx, sz = static_cast<std::ptrdiff_t>(g.nx) * g.ny;
+  // Closed cells keep their values in both buffers; each sweep writes the open cells.
+  scratch_ = field;
+  std::vector<double>* from = &field;
+  std::vector<double>* to = &scratch_;
+  const std::ptrdiff_t interior = static_cast<std::ptrdiff_t>(interior_.size()),
+                       boundary = static_cast<std::ptrdiff_t>(boundary_.size());
   for (int sweep = 0; sweep < sweeps_; ++sweep) {
-#pragma omp parallel for schedule(static)
-    for (int k = 0; k < g.nz; ++k)
-      for (int j = 0; j < g.ny; ++j)
-        for (int i = 0; i < g.nx; ++i) {
-          const std::size_t c = g.cell(i, j, k);
-          double change = 0.0;
-          if (geometry_.open[c] > 0.0) {
-            const std::array<int, 3> ijk{i, j, k}, dims = g.cell_dims();
-            for (int d = 0; d < 3; ++d) {
-              const std::size_t f = g.face(d, i, j, k);
-              if (ijk[d] > 0) {
-                const std::size_t nb = c - cell_stride(g, d);
-                const double a = geometry_.aperture[d][f];
-                if (a > 0.0 && geometry_.open[nb] > 0.0) change += a * (field[nb] - field[c]);
-              }
-              if (ijk[d] + 1 < dims[d]) {
-                const std::size_t nb = c + cell_stride(g, d);
-                const double a = geometry_.aperture[d][f + face_stride(g, d)];
-                if (a > 0.0 && geometry_.open[nb] > 0.0) change += a * (field[nb] - field[c]);
-              }
-            }
-          }
-          next[c] = field[c] + weight_ * change;
-        }
-    field.swap(next);
+    const double* f = from->data();
+    double* next = to->data();
+#pragma omp parallel
+    {
+#pragma omp for schedule(static) nowait
+      for (std::ptrdiff_t n = 0; n < interior; ++n) {
+        const std::ptrdiff_t c = static_cast<std::ptrdiff_t>(interior_[n]);
+        const double centre = f[c];
+        double change = 0.0;
+        change += f[c - 1] - centre;
+        change += f[c + 1] - centre;
+        change += f[c - sy] - centre;
+        change += f[c + sy] - centre;
+        change += f[c - sz] - centre;
+        change += f[c + sz] - centre;
+        next[c] = centre + weight_ * change;
+      }
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t n = 0; n < boundary; ++n) {
+        const BoundaryStencil& b = boundary_[n];
+        const double centre = f[b.cell];
+        double change = 0.0;
+        for (int slot = 0; slot < 6; ++slot)
+          change += b.aperture[slot] * (f[b.neighbour[slot]] - centre);
+        next[b.cell] = centre + weight_ * change;
+      }
+    }
+    std::swap(from, to);
   }
+  if (from != &field) field.swap(*from);
 }
 
 std::vector<double> ParticleGrid::to_cells(const std::vector<double>& face_values, int d) const {

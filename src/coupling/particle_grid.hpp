@@ -58,6 +58,17 @@ class ParticleGrid {
   std::vector<std::size_t> receiver_;
   int sweeps_ = 0;
   double weight_ = 0.0;
+
+  // The smoothing sweep's stencils (build_sweep_stencils).
+  struct BoundaryStencil {
+    std::size_t cell;
+    std::array<std::size_t, 6> neighbour;  // -x, +x, -y, +y, -z, +z
+    std::array<double, 6> aperture;
+  };
+  void build_sweep_stencils();
+  std::vector<std::size_t> interior_;
+  std::vector<BoundaryStencil> boundary_;
+  mutable std::vector<double> scratch_;  // the second buffer of smooth()
 };
 
 }  // namespace millsim
