@@ -18,8 +18,8 @@ if(verification_sources)
   add_executable(verification_tests ${verification_sources})
   target_link_libraries(verification_tests PRIVATE millsim_app GTest::gtest_main)
   target_compile_definitions(verification_tests PRIVATE MILLSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(verification_tests PROPERTIES LABELS verification ENVIRONMENT ${test_environment}
-                       DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(verification_tests PROPERTIES LABELS verification
+                       ENVIRONMENT ${test_environment} DISCOVERY_TIMEOUT 60)
 endif()
 
 file(GLOB regression_sources CONFIGURE_DEPENDS regression/*.cpp)
@@ -29,6 +29,6 @@ if(regression_sources)
   target_compile_definitions(regression_tests PRIVATE MILLSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              MILLSIM_BINARY="$<TARGET_FILE:millsim>")
   add_dependencies(regression_tests millsim)
-  gtest_discover_tests(regression_tests PROPERTIES LABELS regression ENVIRONMENT ${test_environment}
-                       DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(regression_tests PROPERTIES LABELS regression
+                       ENVIRONMENT ${test_environment} DISCOVERY_TIMEOUT 60)
 endif()

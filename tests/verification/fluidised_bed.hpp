@@ -143,18 +143,15 @@ class FluidisedBed {
     return solid_volume() * (s_.particle_density - s_.fluid_density) * 9.81 / area();
   }
   std::size_t size() const { return dem_->particles().size(); }
-  double mean_height() const {
-    double sum = 0.0;
-    for (const Vec3& x : dem_->particles().position) sum += x.y;
-    return sum / static_cast<double>(size());
-  }
-  const FluidisedBedSetup& setup() const { return s_; }
-  const FlowSolver& flow() const { return flow_; }
 
   // The bed's height: that of a uniform bed with the same solids centroid, twice the mean
   // height of the balls' centres. The rough top and the loose layer on the floor are then
   // counted as an experimenter reading the bed's mean surface would count them.
-  double bed_height() const { return 2.0 * mean_height(); }
+  double bed_height() const {
+    double sum = 0.0;
+    for (const Vec3& x : dem_->particles().position) sum += x.y;
+    return 2.0 * sum / static_cast<double>(size());
+  }
   // The bed's mean voidage, 1 - V_s / (A H).
   double voidage() const { return 1.0 - solid_volume() / (area() * bed_height()); }
 
