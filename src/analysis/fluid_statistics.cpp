@@ -25,20 +25,29 @@ void FluidAverager::sample(const FlowSolver& flow, double dt) {
   const auto& open = flow.geometry().open;
   const auto& alpha = flow.slurry_fraction();
   const double sub = g.h / split;
+  const double omega = flow.frame_rate();
+  const double turn_cos = std::cos(flow.frame_angle()), turn_sin = std::sin(flow.frame_angle());
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) {
         const std::size_t c = g.cell(i, j, k);
         if (open[c] == 0.0) continue;
-        const Vec3 centre = g.cell_centre(i, j, k), v = flow.cell_velocity(c);
+        // Lab positions and velocities: the solver's own in the lab frame, turned back by the
+        // frame's angle from a rotating frame (docs/fluid.md).
+        const Vec3 centre = g.cell_centre(i, j, k);
+        const Vec3 relative = flow.cell_velocity(c);
+        const double vx = relative.x - omega * centre.y, vy = relative.y + omega * centre.x;
+        const Vec3 v{turn_cos * vx - turn_sin * vy, turn_sin * vx + turn_cos * vy, 0.0};
         const double a = std::clamp(alpha[c], 0.0, 1.0);
         const double w = open[c] * g.cell_volume() * dt;
-        slurry_moment_ += (w * a) * centre;
+        slurry_moment_ += (w * a) * Vec3{turn_cos * centre.x - turn_sin * centre.y,
+                                         turn_sin * centre.x + turn_cos * centre.y, centre.z};
         slurry_volume_time_ += w * a;
         for (int sx = 0; sx < split; ++sx)
           for (int sy = 0; sy < split; ++sy) {
-            const double x = centre.x + (sx + 0.5) * sub - 0.5 * g.h;
-            const double y = centre.y + (sy + 0.5) * sub - 0.5 * g.h;
+            const double qx = centre.x + (sx + 0.5) * sub - 0.5 * g.h;
+            const double qy = centre.y + (sy + 0.5) * sub - 0.5 * g.h;
+            const double x = turn_cos * qx - turn_sin * qy, y = turn_sin * qx + turn_cos * qy;
             const int mx = static_cast<int>(std::floor((x + radius_) / cell_size_));
             const int my = static_cast<int>(std::floor((y + radius_) / cell_size_));
             if (mx < 0 || my < 0 || mx >= cells_ || my >= cells_) continue;

@@ -32,6 +32,7 @@ FlowOptions flow_options(const Case& c) {
   o.pressure.tolerance = c.fluid.pressure_tolerance;
   o.vof.compression = c.fluid.vof_compression;
   o.min_open_fraction = c.fluid.min_open_fraction;
+  o.rotating_frame = c.fluid.frame == "mill";
   return o;
 }
 
@@ -47,7 +48,8 @@ FluidProperties fluid_properties(const Case& c) {
 }
 
 double mill_volume(const Case& c) {
-  return M_PI * c.mill.radius * c.mill.radius * c.mill.length;
+  const double bars = c.mill.lifter_count > 0 ? Mill(c.mill).lifter_area() : 0.0;
+  return (M_PI * c.mill.radius * c.mill.radius - bars) * c.mill.length;
 }
 
 void write_fluid_image(const std::string& path, const FlowSolver& f,
@@ -57,7 +59,10 @@ void write_fluid_image(const std::string& path, const FlowSolver& f,
   std::vector<double> velocity(3 * n, 0.0);
   for (std::size_t c = 0; c < n; ++c) {
     if (f.geometry().open[c] == 0.0) continue;
-    const Vec3 v = f.cell_velocity(c);
+    const Vec3 v = f.lab_velocity(
+        g.cell_centre(static_cast<int>(c % g.nx), static_cast<int>((c / g.nx) % g.ny),
+                      static_cast<int>(c / (g.nx * g.ny))),
+        f.cell_velocity(c));
     for (int d = 0; d < 3; ++d) velocity[3 * c + d] = v[d];
   }
   std::vector<double> alpha = f.slurry_fraction();
@@ -69,7 +74,10 @@ void write_fluid_image(const std::string& path, const FlowSolver& f,
                                  {"pressure", 1, &pressure},
                                  {"open_fraction", 1, &f.geometry().open}};
   if (solid_fraction) arrays.push_back({"solid_fraction", 1, solid_fraction});
-  write_image_vti(path, g.cell_dims(), g.origin, g.h, arrays);
+  if (f.rotating_frame())
+    write_turned_grid_vts(path, g.cell_dims(), g.origin, g.h, f.frame_angle(), arrays);
+  else
+    write_image_vti(path, g.cell_dims(), g.origin, g.h, arrays);
 }
 
 // Digest of the fluid state (slurry fraction and velocities): equal digests mean a
@@ -95,7 +103,7 @@ struct FluidRunState {
   Case config;
   fs::path dir;
   Mill mill;
-  MillWall wall;
+  std::unique_ptr<WallShape> wall;  // at rest in the mill frame, turning in the lab
   FlowSolver flow;
   FluidAverager averager;
   double initial_slurry_volume = 0.0;
@@ -110,8 +118,9 @@ struct FluidRunState {
       : config(c),
         dir(std::move(d)),
         mill(c.mill),
-        wall(mill),
-        flow(grid_around(wall, c.fluid.cell_size), wall, fluid_properties(c), flow_options(c)),
+        wall(c.fluid.frame == "mill" ? std::unique_ptr<WallShape>(new MillFrameWall(mill))
+                                     : std::unique_ptr<WallShape>(new MillWall(mill))),
+        flow(grid_around(*wall, c.fluid.cell_size), *wall, fluid_properties(c), flow_options(c)),
         averager(c.mill.radius, c.average.cell_size) {}
 };
 
@@ -203,6 +212,8 @@ void write_summary(const FluidRunState& r, double wall_time) {
   j["mill_loading"] = nullptr;
   j["slurry_fill_fraction"] = c.slurry.fill_fraction;
   j["turbulence"] = c.fluid.turbulence;
+  j["fluid_frame"] = c.fluid.frame;
+  j["lifters"] = c.mill.lifter_count;
   j["torque_Nm"] = optional_json(torque);
   j["power_W"] =
       torque ? nlohmann::json(*torque * c.mill.angular_velocity) : nlohmann::json(nullptr);
@@ -226,6 +237,9 @@ void write_summary(const FluidRunState& r, double wall_time) {
       {"power_W", "torque_Nm times mill_speed_rad_s"},
       {"slurry_mass_error_rel", "|V_slurry(t) - V_slurry(0)| / V_slurry(0)"},
       {"fluid_cells", "open cells (cells with part of their volume inside the mill)"},
+      {"fluid_frame",
+       "frame the fluid was solved in: lab, or mill (turning with the mill; every output is "
+       "turned back to the lab, docs/fluid.md)"},
       {"fluid_step_limits",
        "steps per limit that set the step: courant (face velocity), vof_cell_courant, viscous "
        "and turbulence (explicit diffusion), capillary, max_step, event (an output or phase "
@@ -249,7 +263,8 @@ void write_frame(FluidRunState& r) {
   const FlowSolver& f = r.flow;
   const std::uint64_t k = r.fluid_frames.size();
   char name[64];
-  std::snprintf(name, sizeof name, "fluid_%06llu.vti", static_cast<unsigned long long>(k));
+  std::snprintf(name, sizeof name, f.rotating_frame() ? "fluid_%06llu.vts" : "fluid_%06llu.vti",
+                static_cast<unsigned long long>(k));
   write_fluid_image((r.dir / "vtk" / name).string(), f, nullptr);
   r.fluid_frames.emplace_back(f.time(), name);
   std::snprintf(name, sizeof name, "mill_%06llu.vtp", static_cast<unsigned long long>(k));
@@ -305,6 +320,7 @@ int advance(FluidRunState& r, std::optional<double> stop_at, bool quiet) {
       // The mill turns from time.settle on.
       const double omega = t0 >= c.time.settle * (1.0 - 1e-12) ? c.mill.angular_velocity : 0.0;
       r.mill.set_motion(omega * std::max(0.0, t0 - c.time.settle), omega);
+      if (f.rotating_frame()) f.set_frame_rate(omega);
       const double stable = f.stable_step(), to_event = next_event(c, t0) - t0;
       const double dt = std::min(stable, to_event);
       ++r.limit_steps[to_event < stable ? event_limit : static_cast<std::size_t>(f.step_limit())];

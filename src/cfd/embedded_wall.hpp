@@ -50,6 +50,27 @@ class MillWall final : public WallShape {
   const Mill& mill_;
 };
 
+// The mill's shell, end plates and lifters seen from the mill's own frame, where all of them
+// are at rest: the wall of a fluid solved in that frame (FlowOptions::rotating_frame,
+// docs/fluid.md "Lifters in the fluid: the mill frame").
+class MillFrameWall final : public WallShape {
+ public:
+  explicit MillFrameWall(const Mill& mill) : mill_(mill) {}
+  double signed_distance(const Vec3& p) const override {
+    return mill_.mill_frame_signed_distance(p);
+  }
+  Vec3 velocity(const Vec3&) const override { return {}; }
+  Vec3 lower_corner() const override {
+    return {-mill_.radius(), -mill_.radius(), -0.5 * mill_.length()};
+  }
+  Vec3 upper_corner() const override {
+    return {mill_.radius(), mill_.radius(), 0.5 * mill_.length()};
+  }
+
+ private:
+  const Mill& mill_;
+};
+
 // A closed rectangular tank at rest.
 class TankWall final : public WallShape {
  public:

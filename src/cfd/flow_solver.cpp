@@ -452,7 +452,8 @@ double FlowSolver::stable_step() const {
                               &density_,
                               &molecular_viscosity_,
                               &wall_distance_,
-                              wall_.angular_velocity()};
+                              wall_.angular_velocity(),
+                              frame_rate_};
     limit(options_.turbulence_substeps * turbulence_->max_stable_dt(tf), StepLimit::turbulence);
   }
   return dt;
@@ -462,7 +463,12 @@ void FlowSolver::predict_momentum(double dt) {
   const FluidGrid& g = grid_;
   const Strides st = strides_of(g);
   const double h = g.h;
-  const Vec3 gravity = fluid_.gravity;
+  // Body potential Phi = g' . x + omega^2 (x^2 + y^2) / 2 at the mid-step angle of the frame
+  // (g' = g and omega = 0 in the lab frame), and the Coriolis factor 2 omega.
+  body_angle_ = frame_angle_ + 0.5 * frame_rate_ * dt;
+  const Vec3 gravity = frame_gravity_at(body_angle_);
+  const double half_omega_squared = 0.5 * frame_rate_ * frame_rate_;
+  const double coriolis = 2.0 * frame_rate_;
   const double sigma = fluid_.surface_tension;
   fill_wall_values(velocity_);
   for (int d = 0; d < 3; ++d) {
@@ -521,13 +527,39 @@ void FlowSolver::predict_momentum(double dt) {
           advection = (advection - ud[f] * transport_divergence) / h;
           const double rho_face = 0.5 * (density_[hi] + density_[lo]);
           const Vec3 x = g.face_centre(d, i, j, k);
-          const double body =
-              balanced_face_force(
-                  dot(gravity, x), density_[hi], density_[lo], sigma,
-                  face_curvature(curvature_[hi], alpha_[hi], curvature_[lo], alpha_[lo]),
-                  alpha_[hi], alpha_[lo], h) /
-              rho_face;
-          const double explicit_rate = -advection + stress / (h * rho_face) + body;
+          const double potential = dot(gravity, x) + half_omega_squared * (x.x * x.x + x.y * x.y);
+          const double body = balanced_face_force(potential, density_[hi], density_[lo], sigma,
+                                                  face_curvature(curvature_[hi], alpha_[hi],
+                                                                 curvature_[lo], alpha_[lo]),
+                                                  alpha_[hi], alpha_[lo], h) /
+                              rho_face;
+          double explicit_rate = -advection + stress / (h * rho_face) + body;
+          if (coriolis != 0.0 && d < 2) {
+            // -2 omega z x u, forward-backward (docs/fluid.md): the x faces with the old v,
+            // the y faces with the new u, each the mean of the 4 nearest faces. The new u is
+            // the predicted one less the last pressure's gradient: the predictor carries no
+            // pressure, and at a density jump its body force alone is far from the new u.
+            if (d == 0) {
+              const std::vector<double>& v = velocity_[1];
+              explicit_rate += coriolis * 0.25 *
+                               (v[g.face(1, i - 1, j, k)] + v[g.face(1, i - 1, j + 1, k)] +
+                                v[g.face(1, i, j, k)] + v[g.face(1, i, j + 1, k)]);
+            } else {
+              const auto new_u = [&](int a, int b) {
+                const std::size_t fu = g.face(0, a, b, k);
+                double u = predicted_[0][fu];
+                if (active_[0][fu]) {
+                  const std::size_t c_hi = g.cell(a, b, k), c_lo = c_hi - 1;
+                  u -= dt * (pressure_rgh_[c_hi] - pressure_rgh_[c_lo]) /
+                       (h * 0.5 * (density_[c_hi] + density_[c_lo]));
+                }
+                return u;
+              };
+              explicit_rate -=
+                  coriolis * 0.25 *
+                  (new_u(i, j - 1) + new_u(i + 1, j - 1) + new_u(i, j) + new_u(i + 1, j));
+            }
+          }
           if (exchange_) {
             // Implicit drag: (u* - u) / dt = rate + beta (v - u*) / rho.
             const double beta = exchange_coefficient_[d][f] / rho_face;
@@ -668,7 +700,8 @@ FlowStepInfo FlowSolver::step(double dt) {
                               &density_,
                               &molecular_viscosity_,
                               &wall_distance_,
-                              wall_.angular_velocity()};
+                              wall_.angular_velocity(),
+                              frame_rate_};
     // With sub-steps allowed, the step is cut into equal parts, each within the model's stable
     // step on the new velocity (recomputed after each part, since mu_t changes).
     if (options_.turbulence_substeps <= 1) {
@@ -689,7 +722,58 @@ FlowStepInfo FlowSolver::step(double dt) {
     }
   }
   time_ += dt;
+  frame_angle_ += frame_rate_ * dt;
   return info;
+}
+
+Vec3 FlowSolver::frame_gravity_at(double angle) const {
+  if (angle == 0.0) return fluid_.gravity;
+  const double c = std::cos(angle), s = std::sin(angle);
+  const Vec3 g = fluid_.gravity;
+  return {c * g.x + s * g.y, -s * g.x + c * g.y, g.z};  // R(-angle) g
+}
+
+double FlowSolver::body_potential(const Vec3& q, double angle) const {
+  return dot(frame_gravity_at(angle), q) +
+         0.5 * frame_rate_ * frame_rate_ * (q.x * q.x + q.y * q.y);
+}
+
+Vec3 FlowSolver::lab_position(const Vec3& q) const {
+  if (frame_angle_ == 0.0) return q;
+  const double c = std::cos(frame_angle_), s = std::sin(frame_angle_);
+  return {c * q.x - s * q.y, s * q.x + c * q.y, q.z};
+}
+
+Vec3 FlowSolver::lab_velocity(const Vec3& q, const Vec3& relative) const {
+  const Vec3 absolute{relative.x - frame_rate_ * q.y, relative.y + frame_rate_ * q.x, relative.z};
+  if (frame_angle_ == 0.0) return absolute;
+  const double c = std::cos(frame_angle_), s = std::sin(frame_angle_);
+  return {c * absolute.x - s * absolute.y, s * absolute.x + c * absolute.y, absolute.z};
+}
+
+void FlowSolver::set_frame_rate(double omega) {
+  if (!options_.rotating_frame)
+    throw std::logic_error("set_frame_rate: the solver is in the lab frame");
+  if (omega == frame_rate_) return;
+  // The lab velocity is continuous: u_rel -= d(omega) z x q, i.e. u_x += d q_y, u_y -= d q_x.
+  const double change = omega - frame_rate_;
+  frame_rate_ = omega;
+  const FluidGrid& g = grid_;
+  for (int d = 0; d < 2; ++d) {
+    const auto n = g.face_dims(d);
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const Vec3 x = g.face_centre(d, i, j, k);
+          velocity_[d][g.face(d, i, j, k)] += d == 0 ? change * x.y : -change * x.x;
+        }
+  }
+  // The walls' impulsive pressure: project once. The nominal step only scales the pressure,
+  // which the next step solves afresh (from the kept one as its first guess).
+  predicted_ = velocity_;
+  const std::vector<double> kept = pressure_rgh_;
+  project(1.0);
+  pressure_rgh_ = kept;
 }
 
 void FlowSolver::fill_below(double level) {
@@ -772,7 +856,7 @@ double FlowSolver::angular_momentum_z() const {
   double l = 0.0;
   for_each_open_cell([&](std::size_t c, const Vec3& x) {
     const Vec3 v = cell_velocity(c);
-    l += density_[c] * open[c] * (x.x * v.y - x.y * v.x);
+    l += density_[c] * open[c] * (x.x * v.y - x.y * v.x + frame_rate_ * (x.x * x.x + x.y * x.y));
   });
   return l * grid_.cell_volume();
 }
@@ -780,16 +864,16 @@ double FlowSolver::angular_momentum_z() const {
 double FlowSolver::gravity_torque_z() const {
   const std::vector<double>& open = fluid_open();
   double t = 0.0;
-  for_each_open_cell([&](std::size_t c, const Vec3& x) {
-    t += density_[c] * open[c] * cross(x, fluid_.gravity).z;
-  });
+  const Vec3 gravity = frame_gravity();
+  for_each_open_cell(
+      [&](std::size_t c, const Vec3& x) { t += density_[c] * open[c] * cross(x, gravity).z; });
   return t * grid_.cell_volume();
 }
 
 std::vector<double> FlowSolver::pressure() const {
   std::vector<double> p(grid_.cell_count(), 0.0);
   for_each_open_cell([&](std::size_t c, const Vec3& x) {
-    p[c] = pressure_rgh_[c] + density_[c] * dot(fluid_.gravity, x);
+    p[c] = pressure_rgh_[c] + density_[c] * body_potential(x, body_angle_);
   });
   return p;
 }
@@ -814,6 +898,8 @@ void FlowSolver::save(std::ostream& out) const {
     write_vector(out, fraction_next_);
     write_vector(out, vof_geometry_.open);
   }
+  if (options_.rotating_frame)
+    for (double v : {frame_rate_, frame_angle_, body_angle_}) write_value(out, v);
 }
 
 void FlowSolver::load(std::istream& in) {
@@ -846,6 +932,11 @@ void FlowSolver::load(std::istream& in) {
     start_fluid_fraction(next);  // the last projection's eps: its apertures carry the fluxes
     vof_geometry_.open = std::move(open);
     volume_rate_ = std::move(rate);
+  }
+  if (options_.rotating_frame) {
+    frame_rate_ = read_value<double>(in);
+    frame_angle_ = read_value<double>(in);
+    body_angle_ = read_value<double>(in);
   }
   update_properties();
 }

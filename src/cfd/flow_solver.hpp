@@ -41,6 +41,10 @@ struct FlowOptions {
   int turbulence_substeps = 1;
   int curvature_smoothing = 2;
   double min_open_fraction = 0.3;  // smaller cut cells are closed (docs/fluid.md)
+  // Solve in a frame that turns about +z at set_frame_rate() (the mill frame, docs/fluid.md
+  // "Lifters in the fluid: the mill frame"): Coriolis, centrifugal and turning gravity; the
+  // wall must be at rest in that frame (MillFrameWall).
+  bool rotating_frame = false;
   PressureSolver::Options pressure;
   VofOptions vof;
 };
@@ -100,6 +104,19 @@ class FlowSolver {
   // turbulence or max_step.
   StepLimit step_limit() const { return step_limit_; }
   const char* step_limit_name() const { return step_limit_names[static_cast<int>(step_limit_)]; }
+
+  // The rotating frame (FlowOptions::rotating_frame): its rate about +z (rad/s) and the angle
+  // it has turned (rad). A change of rate keeps the lab velocity: the relative one jumps by
+  // -d(omega) z x q and is projected (an impulsive start). Positions and velocities of the
+  // solver are relative to the frame; lab_position and lab_velocity turn them back.
+  void set_frame_rate(double omega);
+  bool rotating_frame() const { return options_.rotating_frame; }
+  double frame_rate() const { return frame_rate_; }
+  double frame_angle() const { return frame_angle_; }
+  Vec3 lab_position(const Vec3& q) const;
+  Vec3 lab_velocity(const Vec3& q, const Vec3& relative) const;
+  // Gravity as the frame sees it at its current angle.
+  Vec3 frame_gravity() const { return frame_gravity_at(frame_angle_); }
   // One step of length dt.
   FlowStepInfo step(double dt);
 
@@ -110,7 +127,8 @@ class FlowSolver {
   const std::vector<double>& slurry_fraction() const { return alpha_; }
   FaceField& velocity() { return velocity_; }
   const FaceField& velocity() const { return velocity_; }
-  // Pressure p = p_rgh + rho g . x per cell (Pa, gauge fixed by the solver), 0 in closed cells.
+  // Pressure p = p_rgh + rho Phi per cell (Pa, gauge fixed by the solver), 0 in closed cells;
+  // Phi = g . x, plus omega^2 (x^2 + y^2) / 2 with g turning in a rotating frame.
   std::vector<double> pressure() const;
   const std::vector<double>& reduced_pressure() const { return pressure_rgh_; }
   const std::vector<double>& density() const { return density_; }
@@ -124,7 +142,8 @@ class FlowSolver {
     return porous_ ? vof_geometry_.open : geometry_.open;
   }
   double fluid_mass() const;
-  // Angular momentum about the mill axis (z) and the torque of gravity on the fluid about it.
+  // Angular momentum about the mill axis (z) and the torque of gravity on the fluid about it,
+  // both of the lab motion (also in a rotating frame).
   double angular_momentum_z() const;
   double gravity_torque_z() const;
   // Volume fluxes through the open face parts (m^3/s), as the VOF step uses them.
@@ -182,6 +201,9 @@ class FlowSolver {
   void extend_into_closed(std::vector<double>& field) const;
   void compute_curvature();
   void predict_momentum(double dt);
+  Vec3 frame_gravity_at(double angle) const;
+  // Body potential Phi (m^2/s^2) at q for the frame at `angle`: g' . q + omega^2 r^2 / 2.
+  double body_potential(const Vec3& q, double angle) const;
   PressureSolver::Stats project(double dt);
 
   FluidGrid grid_;
@@ -216,6 +238,8 @@ class FlowSolver {
   StageTimers timers_;
   int stage_vof_, stage_properties_, stage_momentum_, stage_pressure_, stage_turbulence_;
   double time_ = 0.0;
+  double frame_rate_ = 0.0, frame_angle_ = 0.0;
+  double body_angle_ = 0.0;  // frame angle of the last predictor's body potential
   mutable StepLimit step_limit_ = StepLimit::max_step;
 };
 

@@ -113,6 +113,7 @@ void RealizableKEpsilon::check(const TurbulenceFields& f) const {
                 f.geometry->aperture[d].size() == grid_.face_count(d),
             "a face field has the wrong size");
   require(std::isfinite(f.wall_angular_velocity), "wall_angular_velocity is not finite");
+  require(std::isfinite(f.frame_angular_velocity), "frame_angular_velocity is not finite");
 }
 
 // Stage 1: the invariants of the mean velocity gradient that the model needs at cell centres:
@@ -133,7 +134,10 @@ void RealizableKEpsilon::compute_mean_flow(const TurbulenceFields& f) {
           strain_modulus_[i] = a_s_[i] = u_star_[i] = 0.0;
           continue;
         }
-        const Tensor3 grad = velocity_gradient(grid_, *f.velocity, c);
+        Tensor3 grad = velocity_gradient(grid_, *f.velocity, c);
+        // The frame's rigid rotation omega z x q has d(u_x)/dy = -omega, d(u_y)/dx = omega.
+        grad[0][1] -= f.frame_angular_velocity;
+        grad[1][0] += f.frame_angular_velocity;
         const Tensor3 s = strain_rate(grad);
         strain_modulus_[i] = strain_rate_modulus(s);
         a_s_[i] = realizable_a_s(strain_invariant_w(s));

@@ -79,6 +79,9 @@ struct TurbulenceFields {
   // The mill turns about the z axis through the origin at this rate (rad/s): the wall's velocity
   // is omega z x r.
   double wall_angular_velocity = 0.0;
+  // The velocity is relative to a frame turning about +z at this rate (rad/s; 0 in the lab):
+  // the realizable C_mu then reads the lab rotation rate, the relative one plus the frame's.
+  double frame_angular_velocity = 0.0;
 };
 
 class RealizableKEpsilon {

@@ -124,6 +124,11 @@ Schema build_schema() {
                 "fluid step keeps within its stable step; 4 lets the Courant limit set the "
                 "step in the seed mill, 13-19 % faster, docs/performance.md)",
                 4, between(1, 50));
+  s.add_string(
+      "fluid.frame",
+      "frame the fluid is solved in: lab, or mill (turning with the mill, where the "
+      "lifters are at rest; docs/fluid.md); auto = mill for model = vof with lifters, else lab",
+      "auto", {"auto", "lab", "mill"});
   s.add_real("fluid.courant", "", "Courant limit of the adaptive fluid step", 0.4,
              between(0.0, 1.0, false, true));
   s.add_real("fluid.max_step", "s", "largest fluid step", 1e-2, positive());
@@ -179,6 +184,9 @@ FluidSpec fluid_spec(const CaseFile& f, Case& c) {
   c.air.viscosity = f.real("air.viscosity");
   fl.turbulence = f.string("fluid.turbulence");
   fl.turbulence_substeps = static_cast<int>(f.integer("fluid.turbulence_substeps"));
+  const std::string frame = f.string("fluid.frame");
+  fl.frame =
+      frame == "auto" ? (c.mill.lifter_count > 0 && c.model == "vof" ? "mill" : "lab") : frame;
   fl.courant = f.real("fluid.courant");
   fl.max_step = f.real("fluid.max_step");
   fl.pressure_tolerance = f.real("fluid.pressure_tolerance");
@@ -206,10 +214,18 @@ FluidSpec fluid_spec(const CaseFile& f, Case& c) {
        << 0.25 * std::min(c.mill.radius, c.mill.length) << " m)";
     f.fail(has_cells ? "fluid.cells" : "fluid.cell_size", os.str());
   }
-  if (c.mill.lifter_count > 0)
+  if (fl.frame == "mill" && model_is_coupled(c.model))
+    f.fail("fluid.frame",
+           "lab or auto for the coupled models (the particles move in the lab frame; the mill "
+           "frame is for model = \"vof\")");
+  if (c.mill.lifter_count > 0 && model_is_coupled(c.model))
     f.fail("mill.lifters.count",
-           "0 for the fluid models (lifters in the fluid are not available "
-           "in this version)");
+           "0 for the coupled models (lifters in the fluid need the mill frame, which only "
+           "model = \"vof\" has)");
+  if (c.mill.lifter_count > 0 && fl.frame == "lab")
+    f.fail("fluid.frame",
+           "mill or auto with lifters (lifters in the fluid are solved in the mill frame, "
+           "docs/fluid.md)");
   return fl;
 }
 

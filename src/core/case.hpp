@@ -96,6 +96,7 @@ struct FluidSpec {
   long long cells_in_mill = 0;         // requested count, 0 when cell_size was given
   std::string turbulence = "laminar";  // or "realizable_k_epsilon"
   int turbulence_substeps = 4;         // most k-epsilon sub-steps per fluid step
+  std::string frame = "lab";           // "lab" or "mill" (resolved from "auto")
   double courant = 0.4;
   double max_step = 1e-2;             // s
   double pressure_tolerance = 1e-10;  // relative residual

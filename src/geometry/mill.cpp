@@ -131,16 +131,39 @@ int Mill::contacts(const Vec3& c, double r, WallHit* hits) const {
 
 double Mill::signed_distance(const Vec3& p) const {
   const double rho = std::sqrt(p.x * p.x + p.y * p.y);
-  double d = std::min(radius_ - rho, 0.5 * length_ - std::abs(p.z));
+  const double d = std::min(radius_ - rho, 0.5 * length_ - std::abs(p.z));
   // A bar can be nearer than the shell or ends only within d of its top radius.
-  if (!lifters_.empty() && rho > radius_ - lifter_height_ - d) {
-    const Vec3 m = to_mill_frame(p);
-    for (const auto& poly : lifters_) {
-      double qx, qy;
-      d = std::min(d, polygon_distance(poly, m.x, m.y, qx, qy));
-    }
+  if (!lifters_.empty() && rho > radius_ - lifter_height_ - d)
+    return std::min(d, lifter_distance(to_mill_frame(p)));
+  return d;
+}
+
+double Mill::mill_frame_signed_distance(const Vec3& m) const {
+  const double rho = std::sqrt(m.x * m.x + m.y * m.y);
+  const double d = std::min(radius_ - rho, 0.5 * length_ - std::abs(m.z));
+  if (!lifters_.empty() && rho > radius_ - lifter_height_ - d)
+    return std::min(d, lifter_distance(m));
+  return d;
+}
+
+double Mill::lifter_distance(const Vec3& m) const {
+  double d = std::numeric_limits<double>::max();
+  for (const auto& poly : lifters_) {
+    double qx, qy;
+    d = std::min(d, polygon_distance(poly, m.x, m.y, qx, qy));
   }
   return d;
+}
+
+double Mill::lifter_area() const {
+  double area = 0.0;
+  for (const auto& poly : lifters_)
+    for (int i = 0; i < 4; ++i) {
+      const auto& a = poly[i];
+      const auto& b = poly[(i + 1) % 4];
+      area += 0.5 * (a[0] * b[1] - b[0] * a[1]);
+    }
+  return area;
 }
 
 int plane_contact(const PlaneWall& wall, int part, const Vec3& centre, double radius,

@@ -60,6 +60,11 @@ class Mill {
   // Distance from a point (lab frame) to the nearest wall, positive inside the mill.
   double signed_distance(const Vec3& point) const;
   bool inside(const Vec3& point) const { return signed_distance(point) > 0.0; }
+  // The same distance for a point given in the mill frame (independent of the angle).
+  double mill_frame_signed_distance(const Vec3& mill_point) const;
+  // Cross-section area of all lifter bars (m^2); the mill's free volume is
+  // (pi R^2 - lifter_area) L.
+  double lifter_area() const;
 
   // Lifter cross-sections in the mill frame (counter-clockwise vertices, x-y plane).
   using Polygon = std::array<std::array<double, 2>, 4>;
@@ -72,6 +77,8 @@ class Mill {
   double radius_, length_, lifter_height_;
   double angle_ = 0.0, angular_velocity_ = 0.0;
   std::vector<Polygon> lifters_;
+
+  double lifter_distance(const Vec3& mill_point) const;
 };
 
 // Signed distance from a 2-D point to a convex counter-clockwise polygon (negative inside)

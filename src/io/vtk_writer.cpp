@@ -1,5 +1,6 @@
 #include "io/vtk_writer.hpp"
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <sstream>
@@ -75,6 +76,37 @@ void write_image_vti(const std::string& path, const std::array<int, 3>& cells, c
      << spacing << "\">\n<Piece Extent=\"0 " << cells[0] << " 0 " << cells[1] << " 0 " << cells[2]
      << "\">\n<CellData>\n"
      << cell_data << "</CellData>\n</Piece>\n</ImageData>\n<AppendedData encoding=\"raw\">\n_"
+     << data.blob() << "\n</AppendedData>\n</VTKFile>\n";
+  write_text_atomic(path, os.str());
+}
+
+void write_turned_grid_vts(const std::string& path, const std::array<int, 3>& cells,
+                           const Vec3& origin, double spacing, double angle,
+                           const std::vector<ImageArray>& arrays) {
+  AppendedData data;
+  std::string cell_data;
+  for (const ImageArray& a : arrays)
+    cell_data += data.add(a.name, "Float64", a.components, *a.values);
+  const double c = std::cos(angle), s = std::sin(angle);
+  std::vector<double> points;
+  points.reserve(3 * static_cast<std::size_t>(cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1));
+  for (int k = 0; k <= cells[2]; ++k)
+    for (int j = 0; j <= cells[1]; ++j)
+      for (int i = 0; i <= cells[0]; ++i) {
+        const double x = origin.x + i * spacing, y = origin.y + j * spacing;
+        points.push_back(c * x - s * y);
+        points.push_back(s * x + c * y);
+        points.push_back(origin.z + k * spacing);
+      }
+  const std::string points_xml = data.add("Points", "Float64", 3, points);
+  std::ostringstream os;
+  const std::string extent = "0 " + std::to_string(cells[0]) + " 0 " + std::to_string(cells[1]) +
+                             " 0 " + std::to_string(cells[2]);
+  os << "<?xml version=\"1.0\"?>\n<VTKFile type=\"StructuredGrid\" version=\"1.0\" "
+        "byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<StructuredGrid WholeExtent=\""
+     << extent << "\">\n<Piece Extent=\"" << extent << "\">\n<CellData>\n"
+     << cell_data << "</CellData>\n<Points>\n"
+     << points_xml << "</Points>\n</Piece>\n</StructuredGrid>\n<AppendedData encoding=\"raw\">\n_"
      << data.blob() << "\n</AppendedData>\n</VTKFile>\n";
   write_text_atomic(path, os.str());
 }

@@ -24,6 +24,12 @@ struct ImageArray {
 void write_image_vti(const std::string& path, const std::array<int, 3>& cells, const Vec3& origin,
                      double spacing, const std::vector<ImageArray>& arrays);
 
+// The same cells as a structured grid whose points are the image's corners turned by `angle`
+// (rad) about +z: a grid solved in a rotating frame, shown in the lab.
+void write_turned_grid_vts(const std::string& path, const std::array<int, 3>& cells,
+                           const Vec3& origin, double spacing, double angle,
+                           const std::vector<ImageArray>& arrays);
+
 void write_pvd(const std::string& path, const std::vector<std::pair<double, std::string>>& entries);
 
 }  // namespace millsim

@@ -143,7 +143,9 @@ TEST(CliCoupled, BadCouplingInputIsRefusedInOneLine) {
        {std::string("--set coupling.drag=stokes"), std::string("--set coupling.sample_points=7"),
         std::string("--set coupling.deposition_every=7"),
         std::string("--set coupling.min_fluid_fraction=0"),
-        std::string("--set coupling.fluid_fraction_time=-1")}) {
+        std::string("--set coupling.fluid_fraction_time=-1"), std::string("--set fluid.frame=mill"),
+        std::string("--set mill.lifters.count=4 --set mill.lifters.height=0.01 "
+                    "--set mill.lifters.width=0.01")}) {
     const fs::path out = s / "bad";
     const Result r =
         run("run " + source + "/cases/quick/two_way.toml --out " + out.string() + " " + bad);

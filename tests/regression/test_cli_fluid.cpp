@@ -91,14 +91,51 @@ TEST(CliFluid, ResumeIsBitIdentical) {
     EXPECT_EQ(slurp(fs::path(a) / f), slurp(fs::path(b) / f)) << f;
 }
 
+// The lifter mill (solved in the mill frame) on the same coarse grid and window: every output,
+// in the lab frame, slurry conserved per step, and a stop and resume that changes no bit (the
+// frame's rate and angle live in the checkpoint).
+const std::string lifter_args = source + "/cases/quick/vof_lifters.toml --quiet --threads 2 " +
+                                "--set fluid.cell_size=0.01 --set time.settle=0.05 " +
+                                "--set time.end=0.3 --set average.start=0.15 " +
+                                "--set output.every=0.1 --set output.checkpoint_every=0.1 " +
+                                "--set output.plots=false";
+
+TEST(CliFluid, LifterMillRunsInTheMillFrameAndResumes) {
+  Scratch s;
+  const fs::path a = s / "a", b = s / "b";
+  const Result r = run("run " + lifter_args + " --out " + a.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* f : {"fields/transverse.csv", "profiles/tangential_velocity.csv",
+                        "profiles/free_surface.csv", "vtk/fluid.pvd", "vtk/fluid_000003.vts"})
+    EXPECT_TRUE(fs::exists(a / f)) << f;
+  const auto sa = summary(a);
+  EXPECT_EQ(sa["fluid_frame"], "mill");
+  EXPECT_EQ(sa["lifters"], 8);
+  EXPECT_LT(static_cast<double>(sa["slurry_mass_error_rel_max_step"]), 1e-10);
+  EXPECT_GT(static_cast<double>(sa["power_W"]), 0.0) << "the drive works against the slurry";
+  // The VTK frame is a structured grid whose points turned with the mill (t = 0.3 s, of which
+  // 0.25 s turning at 4.852 rad/s).
+  EXPECT_NE(slurp(a / "vtk/fluid_000003.vts").find("<StructuredGrid"), std::string::npos);
+
+  const Result stopped = run("run " + lifter_args + " --out " + b.string() + " --stop-at 0.2");
+  ASSERT_EQ(stopped.code, 0) << stopped.output;
+  const Result resumed = run("resume " + b.string() + " --threads 2 --quiet");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  const auto sb = summary(b);
+  EXPECT_EQ(sa["state_digest"], sb["state_digest"]) << "resumed run differs from uninterrupted";
+  EXPECT_EQ(sa["power_W"], sb["power_W"]);
+  for (const char* f : {"fields/transverse.csv", "profiles/free_surface.csv"})
+    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+}
+
 TEST(CliFluid, BadFluidInputIsOneLineAndWritesNothing) {
   Scratch s;
   const fs::path out = s / "never";
   for (const std::string& bad :
        {std::string("--set slurry.fill_fraction=1.5"), std::string("--set fluid.cells=10"),
         std::string("--set fluid.turbulence=les"), std::string("--set slurry.density=1.0"),
-        std::string("--set mill.lifters.count=4 --set mill.lifters.height=0.01 "
-                    "--set mill.lifters.width=0.01")}) {
+        std::string("--set fluid.frame=lab --set mill.lifters.count=4 "
+                    "--set mill.lifters.height=0.01 --set mill.lifters.width=0.01")}) {
     const Result r =
         run("run " + source + "/cases/quick/vof.toml --out " + out.string() + " " + bad);
     EXPECT_EQ(r.code, 2) << bad << ": " << r.output;

@@ -580,6 +580,42 @@ TEST(KEpsilonModel, AdvanceAgainGivesTheBitsOfAdvance) {
   EXPECT_EQ(plain.second, reused.second);
 }
 
+// A frame turning at omega sees the lab velocity u less omega z x x. The model must give the
+// same eddy viscosity from either view (docs/fluid.md, "Lifters in the fluid: the mill frame"):
+// the strain is the same, and the realizable C_mu reads the lab rotation rate, the relative one
+// plus the frame's. Reference: the lab-frame run; interior cells to 1e-12 relative. Without the
+// frame's rate the rotation rate differs by omega, here as large as the shear's.
+TEST(KEpsilonModel, RotatingFrameGivesTheLabEddyViscosity) {
+  const double shear = 20.0, omega = 15.0;
+  const auto run = [&](bool in_frame) {
+    Case box = make_box(14, 0.01, 1280.0, 1.2e-3);
+    const double w = in_frame ? omega : 0.0;
+    set_velocity(box, [&](const Vec3& x) {
+      const Vec3 lab{shear * x.y - omega * x.y, omega * x.x, 0.0};
+      return Vec3{lab.x + w * x.y, lab.y - w * x.x, 0.0};
+    });
+    RealizableKEpsilon::Options o;
+    o.initial_k = 1e-3;
+    o.initial_epsilon = 1e-2;
+    RealizableKEpsilon model(box.grid, o);
+    TurbulenceFields f = box.fields();
+    f.frame_angular_velocity = w;
+    model.advance(f, 1e-4);
+    return model.eddy_viscosity();
+  };
+  const std::vector<double> lab = run(false), frame = run(true);
+  double worst = 0.0, largest = 0.0;
+  for (int k = 5; k < 9; ++k)
+    for (int j = 5; j < 9; ++j)
+      for (int i = 5; i < 9; ++i) {
+        const std::size_t c = static_cast<std::size_t>((k * 14 + j) * 14 + i);
+        worst = std::max(worst, std::abs(frame[c] - lab[c]));
+        largest = std::max(largest, lab[c]);
+      }
+  ASSERT_GT(largest, 0.0);
+  EXPECT_LT(worst, 1e-12 * largest);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Book-keeping: options refused, checkpoints round-trip bit for bit.
 

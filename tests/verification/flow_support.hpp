@@ -59,6 +59,19 @@ class PlanarAnnulus final : public PlanarShape {
   double r1_, r2_, omega_;
 };
 
+// A circular drum of radius R about z, at rest: a mill seen from its own frame, without end
+// plates.
+class PlanarDrum final : public PlanarShape {
+ public:
+  PlanarDrum(double radius, double cell)
+      : PlanarShape(-radius, radius, -radius, radius, cell), radius_(radius) {}
+  double signed_distance(const Vec3& p) const override { return radius_ - std::hypot(p.x, p.y); }
+  Vec3 velocity(const Vec3&) const override { return {}; }
+
+ private:
+  double radius_;
+};
+
 inline FluidProperties single_fluid(double density, double viscosity) {
   FluidProperties f;
   f.slurry_density = density;
