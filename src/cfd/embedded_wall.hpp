@@ -29,46 +29,43 @@ class WallShape {
   Vec3 normal(const Vec3& point, double step) const;
 };
 
-// The mill's shell and end plates; the wall velocity follows the mill's current motion.
-class MillWall final : public WallShape {
+// The mill's walls as a fluid boundary: its bounding box, common to the two frames below.
+class MillShape : public WallShape {
  public:
-  explicit MillWall(const Mill& mill) : mill_(mill) {}
+  explicit MillShape(const Mill& mill) : mill_(mill) {}
+  Vec3 lower_corner() const override {
+    return {-mill_.radius(), -mill_.radius(), -0.5 * mill_.length()};
+  }
+  Vec3 upper_corner() const override {
+    return {mill_.radius(), mill_.radius(), 0.5 * mill_.length()};
+  }
+
+ protected:
+  const Mill& mill_;
+};
+
+// The mill's shell and end plates; the wall velocity follows the mill's current motion.
+class MillWall final : public MillShape {
+ public:
+  using MillShape::MillShape;
   double signed_distance(const Vec3& p) const override { return mill_.signed_distance(p); }
   Vec3 velocity(const Vec3& p) const override {
     const double w = mill_.angular_velocity();
     return {-w * p.y, w * p.x, 0.0};
   }
   double angular_velocity() const override { return mill_.angular_velocity(); }
-  Vec3 lower_corner() const override {
-    return {-mill_.radius(), -mill_.radius(), -0.5 * mill_.length()};
-  }
-  Vec3 upper_corner() const override {
-    return {mill_.radius(), mill_.radius(), 0.5 * mill_.length()};
-  }
-
- private:
-  const Mill& mill_;
 };
 
 // The mill's shell, end plates and lifters seen from the mill's own frame, where all of them
 // are at rest: the wall of a fluid solved in that frame (FlowOptions::rotating_frame,
 // docs/fluid.md "Lifters in the fluid: the mill frame").
-class MillFrameWall final : public WallShape {
+class MillFrameWall final : public MillShape {
  public:
-  explicit MillFrameWall(const Mill& mill) : mill_(mill) {}
+  using MillShape::MillShape;
   double signed_distance(const Vec3& p) const override {
     return mill_.mill_frame_signed_distance(p);
   }
   Vec3 velocity(const Vec3&) const override { return {}; }
-  Vec3 lower_corner() const override {
-    return {-mill_.radius(), -mill_.radius(), -0.5 * mill_.length()};
-  }
-  Vec3 upper_corner() const override {
-    return {mill_.radius(), mill_.radius(), 0.5 * mill_.length()};
-  }
-
- private:
-  const Mill& mill_;
 };
 
 // A closed rectangular tank at rest.
