@@ -258,8 +258,17 @@ void write_results(const FluidRunState& r, double wall_time) {
   write_summary(r, wall_time);
 }
 
+// The mill turns from time.settle on; returns its rate at t.
+double set_mill_motion(FluidRunState& r, double t) {
+  const Case& c = r.config;
+  const double omega = t >= c.time.settle * (1.0 - 1e-12) ? c.mill.angular_velocity : 0.0;
+  r.mill.set_motion(omega * std::max(0.0, t - c.time.settle), omega);
+  return omega;
+}
+
 void write_frame(FluidRunState& r) {
   if (!r.config.output.vtk) return;
+  set_mill_motion(r, r.flow.time());  // the bars drawn where the fluid frame has them
   const FlowSolver& f = r.flow;
   const std::uint64_t k = r.fluid_frames.size();
   char name[64];
@@ -317,9 +326,7 @@ int advance(FluidRunState& r, std::optional<double> stop_at, bool quiet) {
   try {
     while (f.time() < end * (1.0 - 1e-12)) {
       const double t0 = f.time();
-      // The mill turns from time.settle on.
-      const double omega = t0 >= c.time.settle * (1.0 - 1e-12) ? c.mill.angular_velocity : 0.0;
-      r.mill.set_motion(omega * std::max(0.0, t0 - c.time.settle), omega);
+      const double omega = set_mill_motion(r, t0);
       if (f.rotating_frame()) f.set_frame_rate(omega);
       const double stable = f.stable_step(), to_event = next_event(c, t0) - t0;
       const double dt = std::min(stable, to_event);
