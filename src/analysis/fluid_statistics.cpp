@@ -25,8 +25,7 @@ void FluidAverager::sample(const FlowSolver& flow, double dt) {
   const auto& open = flow.geometry().open;
   const auto& alpha = flow.slurry_fraction();
   const double sub = g.h / split;
-  const double omega = flow.frame_rate();
-  const double turn_cos = std::cos(flow.frame_angle()), turn_sin = std::sin(flow.frame_angle());
+  const FrameTurn turn = flow.to_lab();
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i) {
@@ -35,21 +34,17 @@ void FluidAverager::sample(const FlowSolver& flow, double dt) {
         // Lab positions and velocities: the solver's own in the lab frame, turned back by the
         // frame's angle from a rotating frame (docs/fluid.md).
         const Vec3 centre = g.cell_centre(i, j, k);
-        const Vec3 relative = flow.cell_velocity(c);
-        const double vx = relative.x - omega * centre.y, vy = relative.y + omega * centre.x;
-        const Vec3 v{turn_cos * vx - turn_sin * vy, turn_sin * vx + turn_cos * vy, 0.0};
+        const Vec3 v = turn.velocity(centre, flow.cell_velocity(c));
         const double a = std::clamp(alpha[c], 0.0, 1.0);
         const double w = open[c] * g.cell_volume() * dt;
-        slurry_moment_ += (w * a) * Vec3{turn_cos * centre.x - turn_sin * centre.y,
-                                         turn_sin * centre.x + turn_cos * centre.y, centre.z};
+        slurry_moment_ += (w * a) * turn.position(centre);
         slurry_volume_time_ += w * a;
         for (int sx = 0; sx < split; ++sx)
           for (int sy = 0; sy < split; ++sy) {
-            const double qx = centre.x + (sx + 0.5) * sub - 0.5 * g.h;
-            const double qy = centre.y + (sy + 0.5) * sub - 0.5 * g.h;
-            const double x = turn_cos * qx - turn_sin * qy, y = turn_sin * qx + turn_cos * qy;
-            const int mx = static_cast<int>(std::floor((x + radius_) / cell_size_));
-            const int my = static_cast<int>(std::floor((y + radius_) / cell_size_));
+            const Vec3 point = turn.position({centre.x + (sx + 0.5) * sub - 0.5 * g.h,
+                                              centre.y + (sy + 0.5) * sub - 0.5 * g.h, centre.z});
+            const int mx = static_cast<int>(std::floor((point.x + radius_) / cell_size_));
+            const int my = static_cast<int>(std::floor((point.y + radius_) / cell_size_));
             if (mx < 0 || my < 0 || mx >= cells_ || my >= cells_) continue;
             const std::size_t m = static_cast<std::size_t>(my) * cells_ + mx;
             const double ws = w / (split * split);

@@ -57,12 +57,10 @@ void write_fluid_image(const std::string& path, const FlowSolver& f,
   const FluidGrid& g = f.grid();
   const std::size_t n = g.cell_count();
   std::vector<double> velocity(3 * n, 0.0);
+  const FrameTurn turn = f.to_lab();
   for (std::size_t c = 0; c < n; ++c) {
     if (f.geometry().open[c] == 0.0) continue;
-    const Vec3 v = f.lab_velocity(
-        g.cell_centre(static_cast<int>(c % g.nx), static_cast<int>((c / g.nx) % g.ny),
-                      static_cast<int>(c / (g.nx * g.ny))),
-        f.cell_velocity(c));
+    const Vec3 v = turn.velocity(g.cell_centre(c), f.cell_velocity(c));
     for (int d = 0; d < 3; ++d) velocity[3 * c + d] = v[d];
   }
   std::vector<double> alpha = f.slurry_fraction();

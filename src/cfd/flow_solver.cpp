@@ -356,8 +356,7 @@ std::vector<double> FlowSolver::wall_source() const {
   std::vector<double> source(g.cell_count(), 0.0);
   const double area = g.face_area();
   for (const std::size_t c : cut_cells_) {
-    const int i = static_cast<int>(c % g.nx), j = static_cast<int>((c / g.nx) % g.ny),
-              k = static_cast<int>(c / (static_cast<std::size_t>(g.nx) * g.ny));
+    const auto [i, j, k] = g.cell_indices(c);
     double outflow = 0.0;
     for (int d = 0; d < 3; ++d) {
       std::array<int, 3> hi{i, j, k};
@@ -467,7 +466,6 @@ void FlowSolver::predict_momentum(double dt) {
   // (g' = g and omega = 0 in the lab frame), and the Coriolis factor 2 omega.
   body_angle_ = frame_angle_ + 0.5 * frame_rate_ * dt;
   const Vec3 gravity = frame_gravity_at(body_angle_);
-  const double half_omega_squared = 0.5 * frame_rate_ * frame_rate_;
   const double coriolis = 2.0 * frame_rate_;
   const double sigma = fluid_.surface_tension;
   fill_wall_values(velocity_);
@@ -527,12 +525,12 @@ void FlowSolver::predict_momentum(double dt) {
           advection = (advection - ud[f] * transport_divergence) / h;
           const double rho_face = 0.5 * (density_[hi] + density_[lo]);
           const Vec3 x = g.face_centre(d, i, j, k);
-          const double potential = dot(gravity, x) + half_omega_squared * (x.x * x.x + x.y * x.y);
-          const double body = balanced_face_force(potential, density_[hi], density_[lo], sigma,
-                                                  face_curvature(curvature_[hi], alpha_[hi],
-                                                                 curvature_[lo], alpha_[lo]),
-                                                  alpha_[hi], alpha_[lo], h) /
-                              rho_face;
+          const double body =
+              balanced_face_force(
+                  body_potential(x, gravity), density_[hi], density_[lo], sigma,
+                  face_curvature(curvature_[hi], alpha_[hi], curvature_[lo], alpha_[lo]),
+                  alpha_[hi], alpha_[lo], h) /
+              rho_face;
           double explicit_rate = -advection + stress / (h * rho_face) + body;
           if (coriolis != 0.0 && d < 2) {
             // -2 omega z x u, forward-backward (docs/fluid.md): the x faces with the old v,
@@ -733,22 +731,9 @@ Vec3 FlowSolver::frame_gravity_at(double angle) const {
   return {c * g.x + s * g.y, -s * g.x + c * g.y, g.z};  // R(-angle) g
 }
 
-double FlowSolver::body_potential(const Vec3& q, double angle) const {
-  return dot(frame_gravity_at(angle), q) +
-         0.5 * frame_rate_ * frame_rate_ * (q.x * q.x + q.y * q.y);
-}
-
-Vec3 FlowSolver::lab_position(const Vec3& q) const {
-  if (frame_angle_ == 0.0) return q;
-  const double c = std::cos(frame_angle_), s = std::sin(frame_angle_);
-  return {c * q.x - s * q.y, s * q.x + c * q.y, q.z};
-}
-
-Vec3 FlowSolver::lab_velocity(const Vec3& q, const Vec3& relative) const {
-  const Vec3 absolute{relative.x - frame_rate_ * q.y, relative.y + frame_rate_ * q.x, relative.z};
-  if (frame_angle_ == 0.0) return absolute;
-  const double c = std::cos(frame_angle_), s = std::sin(frame_angle_);
-  return {c * absolute.x - s * absolute.y, s * absolute.x + c * absolute.y, absolute.z};
+FrameTurn FlowSolver::to_lab() const {
+  if (frame_angle_ == 0.0) return {1.0, 0.0, frame_rate_};
+  return {std::cos(frame_angle_), std::sin(frame_angle_), frame_rate_};
 }
 
 void FlowSolver::set_frame_rate(double omega) {
@@ -761,16 +746,7 @@ void FlowSolver::set_frame_rate(double omega) {
   // The lab velocity is continuous: u_rel -= d(omega) z x q, i.e. u_x += d q_y, u_y -= d q_x.
   const double change = omega - frame_rate_;
   frame_rate_ = omega;
-  const FluidGrid& g = grid_;
-  for (int d = 0; d < 2; ++d) {
-    const auto n = g.face_dims(d);
-    for (int k = 0; k < n[2]; ++k)
-      for (int j = 0; j < n[1]; ++j)
-        for (int i = 0; i < n[0]; ++i) {
-          const Vec3 x = g.face_centre(d, i, j, k);
-          velocity_[d][g.face(d, i, j, k)] += d == 0 ? change * x.y : -change * x.x;
-        }
-  }
+  add_rigid_rotation(grid_, -change, velocity_);
   // The walls' impulsive pressure: project once. The nominal step only scales the pressure,
   // which the next step solves afresh (from the kept one as its first guess).
   predicted_ = velocity_;
@@ -836,8 +812,7 @@ double FlowSolver::open_volume() const {
 
 Vec3 FlowSolver::cell_velocity(std::size_t c) const {
   const FluidGrid& g = grid_;
-  const int i = static_cast<int>(c % g.nx), j = static_cast<int>((c / g.nx) % g.ny),
-            k = static_cast<int>(c / (static_cast<std::size_t>(g.nx) * g.ny));
+  const auto [i, j, k] = g.cell_indices(c);
   Vec3 v;
   for (int d = 0; d < 3; ++d) {
     const std::size_t f = g.face(d, i, j, k);
@@ -875,8 +850,9 @@ double FlowSolver::gravity_torque_z() const {
 
 std::vector<double> FlowSolver::pressure() const {
   std::vector<double> p(grid_.cell_count(), 0.0);
+  const Vec3 gravity = frame_gravity_at(body_angle_);
   for_each_open_cell([&](std::size_t c, const Vec3& x) {
-    p[c] = pressure_rgh_[c] + density_[c] * body_potential(x, body_angle_);
+    p[c] = pressure_rgh_[c] + density_[c] * body_potential(x, gravity);
   });
   return p;
 }

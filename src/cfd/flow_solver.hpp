@@ -55,6 +55,17 @@ enum class StepLimit : int { max_step, courant, vof_cell_courant, viscous, capil
 inline constexpr std::array<const char*, 6> step_limit_names{
     "max_step", "courant", "vof_cell_courant", "viscous", "capillary", "turbulence"};
 
+// The turn from a rotating frame back to the lab at one instant: positions by the frame's
+// angle, velocities with the frame's own motion omega z x q added (the identity in the lab).
+struct FrameTurn {
+  double cos = 1.0, sin = 0.0, rate = 0.0;
+  Vec3 position(const Vec3& q) const { return {cos * q.x - sin * q.y, sin * q.x + cos * q.y, q.z}; }
+  Vec3 velocity(const Vec3& q, const Vec3& relative) const {
+    const double x = relative.x - rate * q.y, y = relative.y + rate * q.x;
+    return {cos * x - sin * y, sin * x + cos * y, relative.z};
+  }
+};
+
 struct FlowStepInfo {
   double dt = 0.0;
   int pressure_iterations = 0;
@@ -108,13 +119,12 @@ class FlowSolver {
   // The rotating frame (FlowOptions::rotating_frame): its rate about +z (rad/s) and the angle
   // it has turned (rad). A change of rate keeps the lab velocity: the relative one jumps by
   // -d(omega) z x q and is projected (an impulsive start). Positions and velocities of the
-  // solver are relative to the frame; lab_position and lab_velocity turn them back.
+  // solver are relative to the frame; to_lab() turns them back.
   void set_frame_rate(double omega);
   bool rotating_frame() const { return options_.rotating_frame; }
   double frame_rate() const { return frame_rate_; }
   double frame_angle() const { return frame_angle_; }
-  Vec3 lab_position(const Vec3& q) const;
-  Vec3 lab_velocity(const Vec3& q, const Vec3& relative) const;
+  FrameTurn to_lab() const;
   // Gravity as the frame sees it at its current angle.
   Vec3 frame_gravity() const { return frame_gravity_at(frame_angle_); }
   // One step of length dt.
@@ -202,8 +212,11 @@ class FlowSolver {
   void compute_curvature();
   void predict_momentum(double dt);
   Vec3 frame_gravity_at(double angle) const;
-  // Body potential Phi (m^2/s^2) at q for the frame at `angle`: g' . q + omega^2 r^2 / 2.
-  double body_potential(const Vec3& q, double angle) const;
+  // Body potential Phi (m^2/s^2) at q with gravity g' as the frame sees it:
+  // g' . q + omega^2 r^2 / 2.
+  double body_potential(const Vec3& q, const Vec3& gravity) const {
+    return dot(gravity, q) + 0.5 * frame_rate_ * frame_rate_ * (q.x * q.x + q.y * q.y);
+  }
   PressureSolver::Stats project(double dt);
 
   FluidGrid grid_;

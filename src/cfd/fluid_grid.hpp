@@ -53,6 +53,16 @@ struct FluidGrid {
   Vec3 cell_centre(int i, int j, int k) const {
     return {origin.x + (i + 0.5) * h, origin.y + (j + 0.5) * h, origin.z + (k + 0.5) * h};
   }
+  // (i, j, k) of the cell with flat index c, and its centre.
+  std::array<int, 3> cell_indices(std::size_t c) const {
+    const auto x = static_cast<std::size_t>(nx), xy = x * static_cast<std::size_t>(ny);
+    return {static_cast<int>(c % x), static_cast<int>((c / x) % static_cast<std::size_t>(ny)),
+            static_cast<int>(c / xy)};
+  }
+  Vec3 cell_centre(std::size_t c) const {
+    const auto [i, j, k] = cell_indices(c);
+    return cell_centre(i, j, k);
+  }
   Vec3 face_centre(int d, int i, int j, int k) const {
     Vec3 c = cell_centre(i, j, k);
     c[d] -= 0.5 * h;
@@ -77,6 +87,19 @@ inline std::size_t face_stride(const FluidGrid& grid, int d) {
 }
 
 using FaceField = std::array<std::vector<double>, 3>;
+
+// Adds the rigid rotation omega z x x to the x and y face velocities of u.
+inline void add_rigid_rotation(const FluidGrid& grid, double omega, FaceField& u) {
+  for (int d = 0; d < 2; ++d) {
+    const auto n = grid.face_dims(d);
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const Vec3 x = grid.face_centre(d, i, j, k);
+          u[d][grid.face(d, i, j, k)] += d == 0 ? -omega * x.y : omega * x.x;
+        }
+  }
+}
 
 inline FaceField make_face_field(const FluidGrid& grid, double value = 0.0) {
   return {std::vector<double>(grid.face_count(0), value),

@@ -103,15 +103,12 @@ double liquids_at_rest_speed(double cells_per_radius) {
   flow.set_slurry_fraction(alpha);
   flow.set_frame_rate(omega);
   run_until(flow, std::numbers::pi / omega);
+  const FrameTurn to_lab = flow.to_lab();
   double worst = 0.0;
   for (std::size_t c = 0; c < g.cell_count(); ++c) {
-    if (flow.geometry().open[c] == 0.0) continue;
-    const int i = static_cast<int>(c % g.nx), j = static_cast<int>((c / g.nx) % g.ny),
-              k = static_cast<int>(c / (static_cast<std::size_t>(g.nx) * g.ny));
-    const Vec3 q = g.cell_centre(i, j, k);
-    const double sp = norm(flow.lab_velocity(q, flow.cell_velocity(c)));
-    if (std::hypot(q.x, q.y) > 0.3 * radius) continue;
-    worst = std::max(worst, sp);
+    const Vec3 q = g.cell_centre(c);
+    if (flow.geometry().open[c] == 0.0 || std::hypot(q.x, q.y) > 0.3 * radius) continue;
+    worst = std::max(worst, norm(to_lab.velocity(q, flow.cell_velocity(c))));
   }
   return worst / (omega * radius);
 }

@@ -178,15 +178,7 @@ TEST(FlowExchange, ImplicitDragRelaxesToTheTargetVelocity) {
   flow.fill_volume(2.0 * flow.open_volume());
   const FluidGrid& g = flow.grid();
   FaceField coefficient = make_face_field(g, beta), target = make_face_field(g);
-  for (int d = 0; d < 2; ++d) {
-    const auto n = g.face_dims(d);
-    for (int k = 0; k < n[2]; ++k)
-      for (int j = 0; j < n[1]; ++j)
-        for (int i = 0; i < n[0]; ++i) {
-          const Vec3 x = g.face_centre(d, i, j, k);
-          target[d][g.face(d, i, j, k)] = d == 0 ? -omega * x.y : omega * x.x;
-        }
-  }
+  add_rigid_rotation(g, omega, target);
   flow.set_momentum_exchange(coefficient, target);
   const int steps = 25;
   for (int s = 0; s < steps; ++s) flow.step(dt);
