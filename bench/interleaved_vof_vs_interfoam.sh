@@ -14,6 +14,8 @@ CASE=/tmp/interfoam-developed/case
 BASE=$BUILD/bench/fluid-developed-$SUBSTEPS
 END=$(python3 -c "print('%.10g' % ($START + $WINDOW))")
 [ -d "$CASE" ] && [ -f "$BASE/checkpoint/state.bin" ] || { echo "spin up first (see header)"; exit 2; }
+# interFoam continues from its latest time folder (START) to END, whatever the spin-up left.
+sed -i "s/^startFrom .*/startFrom       latestTime;/; s/^endTime .*/endTime         $END;/; s/^writeInterval .*/writeInterval   $WINDOW;/" "$CASE/system/controlDict"
 interfoam() {  # $1 = 1 or 2 ranks; prints the wall seconds
   (cd "$CASE" && rm -rf "$END" processor* &&
    if [ "$1" = 1 ]; then t0=$(date +%s.%N); interFoam > log.interleaved 2>&1; t1=$(date +%s.%N)

@@ -19,41 +19,65 @@ FluidAverager::FluidAverager(double mill_radius, double cell_size) : radius_(mil
 
 void FluidAverager::sample(const FlowSolver& flow, double dt) {
   // Each fluid cell is split into 4 x 4 columns, so that map cells finer than the fluid
-  // cells are all reached.
+  // cells are all reached. The map is axial, and a cell's sub-columns fall on the same map
+  // cells at every k (the frame turns about z), so the cells are first summed along z per
+  // (i, j) column and the map gets one set of 16 sub-columns per column.
   constexpr int split = 4;
   const FluidGrid& g = flow.grid();
   const auto& open = flow.geometry().open;
   const auto& alpha = flow.slurry_fraction();
   const double sub = g.h / split;
   const FrameTurn turn = flow.to_lab();
-  for (int k = 0; k < g.nz; ++k)
-    for (int j = 0; j < g.ny; ++j)
+  const std::size_t nx = static_cast<std::size_t>(g.nx);
+  column_.assign(nx * static_cast<std::size_t>(g.ny), Column{});
+  const double volume_dt = g.cell_volume() * dt;
+  // Pass 1: the z sums of each column, by rows j over the threads; one thread adds a column's
+  // cells in k order, so the sums do not depend on the thread count.
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < g.ny; ++j)
+    for (int k = 0; k < g.nz; ++k)
       for (int i = 0; i < g.nx; ++i) {
         const std::size_t c = g.cell(i, j, k);
         if (open[c] == 0.0) continue;
-        // Lab positions and velocities: the solver's own in the lab frame, turned back by the
-        // frame's angle from a rotating frame (docs/fluid.md).
-        const Vec3 centre = g.cell_centre(i, j, k);
-        const Vec3 v = turn.velocity(centre, flow.cell_velocity(c));
+        const Vec3 u = flow.cell_velocity(c);  // the solver's frame
         const double a = std::clamp(alpha[c], 0.0, 1.0);
-        const double w = open[c] * g.cell_volume() * dt;
-        slurry_moment_ += (w * a) * turn.position(centre);
-        slurry_volume_time_ += w * a;
-        for (int sx = 0; sx < split; ++sx)
-          for (int sy = 0; sy < split; ++sy) {
-            const Vec3 point = turn.position({centre.x + (sx + 0.5) * sub - 0.5 * g.h,
-                                              centre.y + (sy + 0.5) * sub - 0.5 * g.h, centre.z});
-            const int mx = static_cast<int>(std::floor((point.x + radius_) / cell_size_));
-            const int my = static_cast<int>(std::floor((point.y + radius_) / cell_size_));
-            if (mx < 0 || my < 0 || mx >= cells_ || my >= cells_) continue;
-            const std::size_t m = static_cast<std::size_t>(my) * cells_ + mx;
-            const double ws = w / (split * split);
-            weight_[m] += ws;
-            slurry_[m] += ws * a;
-            momentum_x_[m] += ws * v.x;
-            momentum_y_[m] += ws * v.y;
-          }
+        const double w = open[c] * volume_dt;
+        Column& s = column_[static_cast<std::size_t>(j) * nx + i];
+        s.weight += w;
+        s.slurry += w * a;
+        s.slurry_z += w * a * g.cell_centre(i, j, k).z;
+        s.momentum_x += w * u.x;
+        s.momentum_y += w * u.y;
       }
+  // Pass 2: the columns into the map, in column order. Lab positions and velocities: the
+  // solver's own in the lab frame, turned back by the frame's angle from a rotating frame
+  // (docs/fluid.md); both are linear in the summed quantities, so the sums are turned.
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) {
+      const Column& s = column_[static_cast<std::size_t>(j) * nx + i];
+      if (s.weight == 0.0) continue;
+      const Vec3 centre = g.cell_centre(i, j, 0);
+      // sum of w * turn.velocity(centre, u) = R (sum of w u + w (-rate y, rate x))
+      const double rx = s.momentum_x - turn.rate * centre.y * s.weight;
+      const double ry = s.momentum_y + turn.rate * centre.x * s.weight;
+      const double vx = turn.cos * rx - turn.sin * ry, vy = turn.sin * rx + turn.cos * ry;
+      slurry_moment_ += turn.position({s.slurry * centre.x, s.slurry * centre.y, s.slurry_z});
+      slurry_volume_time_ += s.slurry;
+      constexpr double share = 1.0 / (split * split);
+      for (int sx = 0; sx < split; ++sx)
+        for (int sy = 0; sy < split; ++sy) {
+          const Vec3 point = turn.position({centre.x + (sx + 0.5) * sub - 0.5 * g.h,
+                                            centre.y + (sy + 0.5) * sub - 0.5 * g.h, centre.z});
+          const int mx = static_cast<int>(std::floor((point.x + radius_) / cell_size_));
+          const int my = static_cast<int>(std::floor((point.y + radius_) / cell_size_));
+          if (mx < 0 || my < 0 || mx >= cells_ || my >= cells_) continue;
+          const std::size_t m = static_cast<std::size_t>(my) * cells_ + mx;
+          weight_[m] += share * s.weight;
+          slurry_[m] += share * s.slurry;
+          momentum_x_[m] += share * vx;
+          momentum_y_[m] += share * vy;
+        }
+    }
   time_ += dt;
 }
 

@@ -51,6 +51,10 @@ class FluidAverager {
   bool torque_started_ = false;
   double torque_time_ = 0.0, start_angular_momentum_ = 0.0, last_angular_momentum_ = 0.0,
          gravity_torque_integral_ = 0.0;
+  struct Column {  // one sample's sums along z of an (i, j) column of fluid cells
+    double weight = 0.0, slurry = 0.0, slurry_z = 0.0, momentum_x = 0.0, momentum_y = 0.0;
+  };
+  std::vector<Column> column_;  // scratch of sample(), not state
 };
 
 struct FluidProfilePoint {
