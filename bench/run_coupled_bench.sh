@@ -15,7 +15,7 @@ BUILD=${1:-build}
 REPS=${REPS:-1}
 THREADS=${THREADS:-2}
 COUPLED_TIME=${COUPLED_TIME:-0.01}
-DEM_RATE=${DEM_RATE:-11.1e6}
+DEM_RATE=${DEM_RATE:-53.6e6}
 BIN=$BUILD/millsim
 PY=/usr/bin/python3
 mkdir -p "$BUILD/bench"
