@@ -73,15 +73,20 @@ void FluidCoupling::deposit(const Particles& particles) {
 
 std::vector<double> FluidCoupling::take_mean_deposit() {
   if (samples_ == 0) throw std::logic_error("coupling: no deposit since the last fluid step");
-  std::vector<std::int64_t> total(flow_.grid().cell_count(), 0);
-  for (std::vector<std::int64_t>& units : volume_units_) {
-    if (units.size() != total.size()) continue;
-    for (std::size_t c = 0; c < total.size(); ++c) total[c] += units[c];
-    std::fill(units.begin(), units.end(), 0);
-  }
-  std::vector<double> mean(total.size());
+  const auto cells = static_cast<std::ptrdiff_t>(flow_.grid().cell_count());
+  std::vector<double> mean(static_cast<std::size_t>(cells));
   const double scale = volume_unit_ / samples_;
-  for (std::size_t c = 0; c < mean.size(); ++c) mean[c] = static_cast<double>(total[c]) * scale;
+  // Integer sums: the same for any order of the threads' buffers.
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t c = 0; c < cells; ++c) {
+    std::int64_t total = 0;
+    for (std::vector<std::int64_t>& units : volume_units_) {
+      if (units.size() != mean.size()) continue;
+      total += units[c];
+      units[c] = 0;
+    }
+    mean[c] = static_cast<double>(total) * scale;
+  }
   samples_ = 0;
   return mean;
 }
@@ -93,22 +98,25 @@ double FluidCoupling::fluid_fraction_of(const std::vector<double>& volume,
   const std::vector<double>& open = flow_.geometry().open;
   const double h3 = flow_.grid().cell_volume(), lowest = settings_.min_fluid_fraction;
   eps.assign(smoothed.size(), 1.0);
+  const auto cells = static_cast<std::ptrdiff_t>(smoothed.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t c = 0; c < cells; ++c)
+    if (open[c] != 0.0) eps[c] = 1.0 - smoothed[c] / (open[c] * h3);
+  // The clipped volume summed in cell order (the same bits on any thread count).
   double clipped = 0.0;
-  for (std::size_t c = 0; c < smoothed.size(); ++c) {
-    if (open[c] == 0.0) continue;
-    const double solid = smoothed[c] / (open[c] * h3);
-    eps[c] = 1.0 - solid;
-    if (eps[c] < lowest) {
+  for (std::ptrdiff_t c = 0; c < cells; ++c)
+    if (open[c] != 0.0 && eps[c] < lowest) {
       clipped += (lowest - eps[c]) * open[c] * h3;
       eps[c] = lowest;
     }
-  }
   return clipped;
 }
 
 void FluidCoupling::keep_solid_fraction(const std::vector<double>& eps) {
   solid_fraction_.resize(eps.size());
-  for (std::size_t c = 0; c < eps.size(); ++c) solid_fraction_[c] = 1.0 - eps[c];
+  const auto cells = static_cast<std::ptrdiff_t>(eps.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t c = 0; c < cells; ++c) solid_fraction_[c] = 1.0 - eps[c];
 }
 
 void FluidCoupling::start(const Particles& particles) {
@@ -127,17 +135,31 @@ void FluidCoupling::locate(const Particles& particles) {
 #pragma omp parallel for schedule(static)
   for (std::size_t p = 0; p < n; ++p)
     kernel_.point_cells(particles.position[p], particles.radius[p], &point_cells_[p * m]);
+  // The points by cell (a counting sort, stable: particle-major within each cell).
+  const std::size_t cells = flow_.grid().cell_count();
+  cell_points_.assign(cells + 1, 0);
+  for (std::size_t c : point_cells_) ++cell_points_[c + 1];
+  for (std::size_t c = 0; c < cells; ++c) cell_points_[c + 1] += cell_points_[c];
+  point_particle_.resize(point_cells_.size());
+  fill_.assign(cell_points_.begin(), cell_points_.end() - 1);
+  for (std::size_t e = 0; e < point_cells_.size(); ++e)
+    point_particle_[fill_[point_cells_[e]]++] = static_cast<std::uint32_t>(e / m);
 }
 
-// D: each particle's value in equal shares to the cells of its points (a fixed order, so the
-// sums are the same for any thread count).
+// D: each particle's value in equal shares to the cells of its points, gathered per cell in
+// the particles' order (the same sums as a scatter over the particles in order).
 void FluidCoupling::deposit_located(const std::vector<double>& per_particle,
                                     std::vector<double>& field) const {
   const std::size_t m = static_cast<std::size_t>(kernel_.sample_count());
   const double share = 1.0 / static_cast<double>(m);
-  for (std::size_t p = 0; p < per_particle.size(); ++p) {
-    const double v = per_particle[p] * share;
-    for (std::size_t k = 0; k < m; ++k) field[point_cells_[p * m + k]] += v;
+  const auto cells = static_cast<std::ptrdiff_t>(cell_points_.size()) - 1;
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t c = 0; c < cells; ++c) {
+    const std::uint32_t begin = cell_points_[c], end = cell_points_[c + 1];
+    if (begin == end) continue;
+    double sum = field[c];
+    for (std::uint32_t e = begin; e < end; ++e) sum += per_particle[point_particle_[e]] * share;
+    field[c] = sum;
   }
 }
 
@@ -195,6 +217,7 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt) {
   if (settings_.fluid_fraction_time > 0.0 && flow_.porous()) {
     const double follow = dt / (settings_.fluid_fraction_time + dt);
     const std::vector<double>& before = flow_.fluid_fraction();
+#pragma omp parallel for schedule(static)
     for (std::size_t c = 0; c < eps_fluid_.size(); ++c)
       eps_fluid_[c] = before[c] + follow * (eps_new[c] - before[c]);
   }
@@ -203,10 +226,13 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt) {
     //    implicit source from the same coefficients and kernel (docs/coupling.md section 4).
     ScopedStage timer(timers_, stage_interpolate_);
     std::array<std::vector<double>, 3> u;
-    for (int d = 0; d < 3; ++d) u[d] = face_component_at_particles(flow_.velocity()[d], d);
+    for (int d = 0; d < 3; ++d)
+      u[d] = smoothed_velocity_valid_ ? sample_located(smoothed_velocity_[d])
+                                      : face_component_at_particles(flow_.velocity()[d], d);
     const std::vector<double> alpha = cell_field_at_particles(flow_.slurry_fraction());
     const std::vector<double> eps = sample_located(eps_new);
     drag_coefficient_.resize(n);
+#pragma omp parallel for schedule(static)
     for (std::size_t p = 0; p < n; ++p) {
       const double a = std::clamp(alpha[p], 0.0, 1.0);
       DragInput in;
@@ -238,6 +264,7 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt) {
     for (int d = 0; d < 3; ++d) {
       const std::size_t stride = cell_stride(g, d);
       const auto nd = g.face_dims(d);
+#pragma omp parallel for schedule(static)
       for (int k = 0; k < nd[2]; ++k)
         for (int j = 0; j < nd[1]; ++j)
           for (int i = 0; i < nd[0]; ++i) {
@@ -264,6 +291,7 @@ FlowStepInfo FluidCoupling::step_fluid(double dt) {
     // 3. The fluid step, in equal sub-steps if its stability limit is below dt; eps goes
     //    linearly from the last step's value to the new one.
     ScopedStage timer(timers_, stage_fluid_);
+    smoothed_velocity_valid_ = false;
     const std::vector<double> eps_old = flow_.porous() ? flow_.fluid_fraction() : eps_fluid_;
     flow_.set_fluid_fraction(eps_fluid_);
     const double stable = flow_.stable_step();
@@ -273,6 +301,7 @@ FlowStepInfo FluidCoupling::step_fluid(double dt) {
     for (int s = 1; s <= sub; ++s) {
       if (sub > 1) {
         const double w = static_cast<double>(s) / sub;
+#pragma omp parallel for schedule(static)
         for (std::size_t c = 0; c < eps_sub.size(); ++c)
           eps_sub[c] = eps_old[c] + w * (eps_fluid_[c] - eps_old[c]);
         flow_.set_fluid_fraction(eps_sub);
@@ -283,6 +312,7 @@ FlowStepInfo FluidCoupling::step_fluid(double dt) {
       for (int d = 0; d < 3; ++d) {
         const std::vector<double>& u = flow_.velocity()[d];
         std::vector<double>& m = mean_velocity_[d];
+#pragma omp parallel for schedule(static)
         for (std::size_t f = 0; f < u.size(); ++f) m[f] += u[f] / sub;
       }
       info.pressure_iterations += step.pressure_iterations;
@@ -307,16 +337,27 @@ void FluidCoupling::forces_on_particles(const Particles& particles) {
     ScopedStage timer(timers_, stage_interpolate_);
     std::array<std::vector<double>, 3> u, grad_p;
     std::array<std::vector<double>, 3> share;
+    // Without sub-steps the mean velocity is the fluid's u^{n+1} itself: its smoothed cell
+    // values serve the next interval's drag coefficients too.
+    const bool keep = last_.sub_steps == 1;
     for (int d = 0; d < 3; ++d) {
-      u[d] = face_component_at_particles(mean_velocity[d], d);
+      if (keep) {
+        smoothed_velocity_[d] = kernel_.to_cells(flow_.velocity()[d], d);
+        kernel_.smooth(smoothed_velocity_[d]);
+        u[d] = sample_located(smoothed_velocity_[d]);
+      } else {
+        u[d] = face_component_at_particles(mean_velocity[d], d);
+      }
       share[d] = sample_located(momentum_share_[d]);
     }
+    smoothed_velocity_valid_ = keep;
     const std::vector<double> p = flow_.pressure();
     const auto& active = flow_.active_faces();
     for (int d = 0; d < 3; ++d) {
       const std::size_t stride = cell_stride(g, d);
       const auto nd = g.face_dims(d);
       std::vector<double> gradient(g.face_count(d), 0.0);
+#pragma omp parallel for schedule(static)
       for (int k = 1; k < nd[2] - 1; ++k)
         for (int j = 1; j < nd[1] - 1; ++j)
           for (int i = 1; i < nd[0] - 1; ++i) {
@@ -328,16 +369,24 @@ void FluidCoupling::forces_on_particles(const Particles& particles) {
       grad_p[d] = face_component_at_particles(gradient, d);
     }
     forces_.resize(n);
+    drags_.resize(n);
+    pressures_.resize(n);
+#pragma omp parallel for schedule(static)
     for (std::size_t q = 0; q < n; ++q) {
       // u_p already counts only the momentum-carrying part of the kernel; v_p gets the same
       // share, so that the drag on the particles is exactly minus the fluid's source.
       const Vec3& v = particles.velocity[q];
       const Vec3 slip{u[0][q] - share[0][q] * v.x, u[1][q] - share[1][q] * v.y,
                       u[2][q] - share[2][q] * v.z};
-      const Vec3 drag = drag_coefficient_[q] * slip;
-      const Vec3 pressure =
+      drags_[q] = drag_coefficient_[q] * slip;
+      pressures_[q] =
           -sphere_volume(particles.radius[q]) * Vec3{grad_p[0][q], grad_p[1][q], grad_p[2][q]};
-      forces_[q] = drag + pressure;
+      forces_[q] = drags_[q] + pressures_[q];
+    }
+    // The totals in the particles' order (the same sums on any thread count).
+    for (std::size_t q = 0; q < n; ++q) {
+      const Vec3 drag = drags_[q];
+      const Vec3 pressure = pressures_[q];
       last_.drag_on_particles += drag;
       last_.pressure_on_particles += pressure;
       last_.drag_torque_z += cross(particles.position[q], drag).z;

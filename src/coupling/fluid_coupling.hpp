@@ -102,12 +102,23 @@ class FluidCoupling {
   std::vector<double> solid_fraction_;  // 1 - eps of the last step, for the VTK frames
   int samples_ = 0;
   std::vector<std::size_t> point_cells_;  // particle-major, sample_count() per particle
+  // The same points by cell: the particles of cell c's points are point_particle_[
+  // cell_points_[c] .. cell_points_[c + 1]), in the order of point_cells_ (so that a gather
+  // adds in the order of a particle-major scatter, with the same bits, on any thread count).
+  std::vector<std::uint32_t> cell_points_, point_particle_;
+  // The kernel-smoothed cell values of the fluid's face velocities, kept from the end of a
+  // fluid step without sub-steps (then the interval's mean velocity is the fluid's own) for
+  // the next interval's drag coefficients, which need u^n at the particles' new positions.
+  std::array<std::vector<double>, 3> smoothed_velocity_;
+  bool smoothed_velocity_valid_ = false;
   std::vector<double> drag_coefficient_;
   std::array<std::vector<double>, 3> momentum_share_;
   FaceField beta_, beta_v_;        // the last exchange per unit volume: beta_f and beta_f v_f
   std::vector<double> eps_fluid_;  // the fluid's eps at the end of the interval (filtered)
   FaceField mean_velocity_;        // u^{n+1}: the mean over the last step's sub-steps
   std::vector<Vec3> forces_;
+  std::vector<Vec3> drags_, pressures_;  // the two parts of forces_, for the totals
+  std::vector<std::uint32_t> fill_;      // scratch of locate()
   ExchangeTotals last_;
   StageTimers timers_;
   int stage_deposit_, stage_interpolate_, stage_fluid_;
