@@ -122,7 +122,7 @@ void write_checkpoint(const RunState& r, double wall_now) {
   fs::create_directories(r.dir / "checkpoint");
   write_stream_atomic((r.dir / "checkpoint" / "state.bin").string(), [&](std::ostream& out) {
     write_value(out, checkpoint_magic);
-    write_value(out, fnv1a(r.config.resolved_toml));
+    write_value(out, case_hash(r.config));
     r.solver.save(out);
     r.averager.save(out);
     write_value(out, r.mill_loading.has_value());
@@ -141,7 +141,7 @@ void load_checkpoint(RunState& r) {
   if (!in) throw std::runtime_error(path.string() + ": no checkpoint to resume from");
   if (read_value<std::uint64_t>(in) != checkpoint_magic)
     throw std::runtime_error(path.string() + ": not a millsim checkpoint");
-  if (read_value<std::uint64_t>(in) != fnv1a(r.config.resolved_toml))
+  if (read_value<std::uint64_t>(in) != case_hash(r.config))
     throw std::runtime_error(path.string() + ": the checkpoint belongs to another case than " +
                              (r.dir / "case.toml").string());
   r.solver.load(in);
@@ -399,8 +399,10 @@ void set_threads(int threads) {
 }  // namespace
 
 Case validate_case(const std::string& case_path, const std::vector<std::string>& overrides,
-                   Particles* charge) {
+                   Particles* charge, std::vector<Liner>* liners) {
   Case c = load_case(case_path, overrides);
+  std::vector<Liner> loaded = load_liners(c, case_path);
+  if (liners) *liners = std::move(loaded);
   if (!model_has_particles(c.model)) return c;
   try {
     Particles inserted =
@@ -418,10 +420,16 @@ Case validate_case(const std::string& case_path, const std::vector<std::string>&
 
 int check_case(const std::string& case_path, const std::vector<std::string>& overrides) {
   try {
-    const Case c = validate_case(case_path, overrides);
+    std::vector<Liner> liners;
+    const Case c = validate_case(case_path, overrides, nullptr, &liners);
     if (!model_has_particles(c.model)) {
-      std::printf("%s: ok (model %s, fluid cells of %.4g m, %s)\n", case_path.c_str(),
-                  c.model.c_str(), c.fluid.cell_size, c.fluid.turbulence.c_str());
+      std::string walls;
+      for (const Liner& l : liners)
+        walls +=
+            ", liner " + l.part() + " of " + std::to_string(l.mesh().facet_count()) + " facets";
+      std::printf("%s: ok (model %s, fluid cells of %.4g m, %s, %s frame%s)\n", case_path.c_str(),
+                  c.model.c_str(), c.fluid.cell_size, c.fluid.turbulence.c_str(),
+                  c.fluid.frame.c_str(), walls.c_str());
       return 0;
     }
     std::printf("%s: ok (model %s, %lld particles, dt %.3g s = %.2f Rayleigh times, %.0f steps)\n",
@@ -492,6 +500,7 @@ int resume_case(const std::string& out_dir, int threads, std::optional<double> s
   Case c;
   try {
     c = load_case((dir / "case.toml").string());
+    load_liners(c, (dir / "case.toml").string());  // the meshes must still read
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "millsim: error: %s\n", e.what());
     return 2;

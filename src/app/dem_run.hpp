@@ -11,6 +11,7 @@
 
 #include "core/case.hpp"
 #include "dem/particles.hpp"
+#include "geometry/liner.hpp"
 
 namespace millsim {
 
@@ -32,7 +33,8 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
 // the models with particles, the insertion of the charge (random sequential addition can fail
 // below the case's 0.35 guard, e.g. in a fill region a few diameters thick). Throws ConfigError
 // with the one-line message `check` prints. The inserted charge is kept in `charge` if given.
+// The [[mill.liner]] meshes are read and checked too (load_liners), and kept in `liners`.
 Case validate_case(const std::string& case_path, const std::vector<std::string>& overrides,
-                   Particles* charge = nullptr);
+                   Particles* charge = nullptr, std::vector<Liner>* liners = nullptr);
 
 }  // namespace millsim

@@ -100,12 +100,23 @@ constexpr std::uint64_t fluid_checkpoint_magic = 0x32554c464c4c494dull;  // "MIL
 // limits (FlowSolver::stable_step, in StepLimit's order), then the next output or phase time.
 constexpr std::size_t event_limit = step_limit_names.size();
 
+// The fluid's walls: in the lab frame the turning shell and ends; in the mill frame the shell,
+// ends and lifters at rest, with the liners when the case has any (the case refuses liners in
+// the lab frame).
+std::unique_ptr<WallShape> make_wall(const Case& c, const Mill& mill,
+                                     const std::vector<Liner>& liners) {
+  if (c.fluid.frame != "mill") return std::make_unique<MillWall>(mill);
+  if (liners.empty()) return std::make_unique<MillFrameWall>(mill);
+  return std::make_unique<MillFrameLinerWall>(mill, liners);
+}
+
 // Everything a fluid run holds, so that a checkpoint can write it and a restart read it.
 struct FluidRunState {
   Case config;
   fs::path dir;
   Mill mill;
   TurningSchedule turning;
+  std::vector<Liner> liners;        // [[mill.liner]], fixed in the mill frame
   std::unique_ptr<WallShape> wall;  // at rest in the mill frame, turning in the lab
   FlowSolver flow;
   FluidAverager averager;
@@ -122,8 +133,8 @@ struct FluidRunState {
         dir(std::move(d)),
         mill(c.mill),
         turning(turning_schedule(c)),
-        wall(c.fluid.frame == "mill" ? std::unique_ptr<WallShape>(new MillFrameWall(mill))
-                                     : std::unique_ptr<WallShape>(new MillWall(mill))),
+        liners(load_liners(c)),
+        wall(make_wall(c, mill, liners)),
         flow(grid_around(*wall, c.fluid.cell_size), *wall, fluid_properties(c), flow_options(c)),
         averager(c.mill.radius, c.average.cell_size) {}
 };
@@ -132,7 +143,7 @@ void write_checkpoint(const FluidRunState& r, double wall_now) {
   fs::create_directories(r.dir / "checkpoint");
   write_stream_atomic((r.dir / "checkpoint" / "state.bin").string(), [&](std::ostream& out) {
     write_value(out, fluid_checkpoint_magic);
-    write_value(out, fnv1a(r.config.resolved_toml));
+    write_value(out, case_hash(r.config));
     r.flow.save(out);
     r.averager.save(out);
     for (double v :
@@ -151,7 +162,7 @@ void load_checkpoint(FluidRunState& r) {
   if (!in) throw std::runtime_error(path.string() + ": no checkpoint to resume from");
   if (read_value<std::uint64_t>(in) != fluid_checkpoint_magic)
     throw std::runtime_error(path.string() + ": not a millsim fluid checkpoint");
-  if (read_value<std::uint64_t>(in) != fnv1a(r.config.resolved_toml))
+  if (read_value<std::uint64_t>(in) != case_hash(r.config))
     throw std::runtime_error(path.string() + ": the checkpoint belongs to another case than " +
                              (r.dir / "case.toml").string());
   r.flow.load(in);
@@ -167,6 +178,17 @@ void load_checkpoint(FluidRunState& r) {
   read_frames(in, r.fluid_frames);
   read_frames(in, r.mill_frames);
   if (!in) throw std::runtime_error(path.string() + ": checkpoint is truncated");
+}
+
+// The volume the fluid may fill: the analytic mill's less the steel of closed liners; null
+// (nullopt) with an open liner, whose steel the mesh alone does not bound.
+std::optional<double> fluid_mill_volume(const FluidRunState& r) {
+  double volume = mill_volume(r.config);
+  for (const Liner& l : r.liners) {
+    if (l.mesh().boundary_edge_count() > 0) return std::nullopt;
+    volume -= enclosed_volume(l.mesh());
+  }
+  return volume;
 }
 
 void write_summary(const FluidRunState& r, double wall_time) {
@@ -190,7 +212,9 @@ void write_summary(const FluidRunState& r, double wall_time) {
   j["fluid_grid"] = {f.grid().nx, f.grid().ny, f.grid().nz};
   j["fluid_cell_size_m"] = f.grid().h;
   j["fluid_open_volume_m3"] = f.open_volume();
-  j["geometry_volume_error_rel"] = (f.open_volume() - mill_volume(c)) / mill_volume(c);
+  const std::optional<double> volume = fluid_mill_volume(r);
+  j["geometry_volume_error_rel"] =
+      volume ? nlohmann::json((f.open_volume() - *volume) / *volume) : nlohmann::json(nullptr);
   j["simulated_time_s"] = f.time();
   j["average_window_s"] = {c.average.start, f.time()};
   j["wall_time_s"] = total_wall;
@@ -219,6 +243,14 @@ void write_summary(const FluidRunState& r, double wall_time) {
   j["turbulence"] = c.fluid.turbulence;
   j["fluid_frame"] = c.fluid.frame;
   j["lifters"] = c.mill.lifter_count;
+  j["liners"] = nlohmann::json::array();
+  for (const Liner& l : r.liners) {
+    const bool closed = l.mesh().boundary_edge_count() == 0;
+    j["liners"].push_back({{"part", l.part()},
+                           {"facets", l.mesh().facet_count()},
+                           {"steel_volume_m3", closed ? nlohmann::json(enclosed_volume(l.mesh()))
+                                                      : nlohmann::json(nullptr)}});
+  }
   j["torque_Nm"] = optional_json(torque);
   j["power_W"] =
       torque ? nlohmann::json(*torque * c.mill.angular_velocity) : nlohmann::json(nullptr);
@@ -242,6 +274,12 @@ void write_summary(const FluidRunState& r, double wall_time) {
       {"power_W", "torque_Nm times mill_speed_rad_s"},
       {"slurry_mass_error_rel", "|V_slurry(t) - V_slurry(0)| / V_slurry(0)"},
       {"fluid_cells", "open cells (cells with part of their volume inside the mill)"},
+      {"geometry_volume_error_rel",
+       "(open volume of the cut cells - mill volume) / mill volume; the mill volume less the "
+       "lifters' and closed liners' steel; null with an open liner"},
+      {"liners",
+       "[[mill.liner]] meshes in the fluid's walls: part, facets, and the steel volume of a "
+       "closed mesh (null for an open one)"},
       {"fluid_frame",
        "frame the fluid was solved in: lab, or mill (turning with the mill; every output is "
        "turned back to the lab, docs/fluid.md)"},
@@ -274,7 +312,17 @@ void write_frame(FluidRunState& r) {
   write_fluid_image((r.dir / "vtk" / name).string(), f, nullptr);
   r.fluid_frames.emplace_back(f.time(), name);
   std::snprintf(name, sizeof name, "mill_%06llu.vtp", static_cast<unsigned long long>(k));
-  write_surface_vtp((r.dir / "vtk" / name).string(), mill_surface_mesh(r.mill));
+  SurfaceMesh walls = mill_surface_mesh(r.mill);
+  for (const Liner& l : r.liners) {  // drawn where the mill's turn has them
+    const int first = static_cast<int>(walls.points.size());
+    for (int v = 0; v < l.mesh().vertex_count(); ++v)
+      walls.points.push_back(r.mill.to_lab_frame(l.mesh().vertex(v)));
+    for (int f = 0; f < l.mesh().facet_count(); ++f) {
+      const auto& t = l.mesh().facet(f);
+      walls.triangles.push_back({first + t[0], first + t[1], first + t[2]});
+    }
+  }
+  write_surface_vtp((r.dir / "vtk" / name).string(), walls);
   r.mill_frames.emplace_back(f.time(), name);
   write_pvd((r.dir / "vtk" / "fluid.pvd").string(), r.fluid_frames);
   write_pvd((r.dir / "vtk" / "mill.pvd").string(), r.mill_frames);
@@ -407,7 +455,9 @@ int run_fluid_case(const Case& c, const fs::path& dir, const RunOptions& o) {
     fs::create_directories(dir / sub);
   write_text_atomic((dir / "case.toml").string(), c.resolved_toml);
   auto state = std::make_unique<FluidRunState>(c, dir);
-  const double target = c.slurry.fill_fraction * mill_volume(c);
+  // With an open liner the cut cells' open volume stands for the mill volume.
+  const double target =
+      c.slurry.fill_fraction * fluid_mill_volume(*state).value_or(state->flow.open_volume());
   const double level = state->flow.fill_volume(target);
   write_summary(*state, 0.0);
   if (!o.quiet)

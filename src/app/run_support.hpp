@@ -9,9 +9,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -36,6 +39,20 @@ inline std::uint64_t fnv1a(const void* data, std::size_t bytes,
 }
 inline std::uint64_t fnv1a(const std::string& text) {
   return fnv1a(text.data(), text.size());
+}
+
+// The hash a checkpoint carries of the case it belongs to: the resolved case (DIR/case.toml)
+// and, continued over their bytes, the files of its [[mill.liner]] tables, so that a changed
+// STL refuses to resume. Without liners it is fnv1a(resolved_toml), as before liners existed.
+inline std::uint64_t case_hash(const Case& c) {
+  std::uint64_t h = fnv1a(c.resolved_toml);
+  for (const LinerSpec& liner : c.mill.liners) {
+    std::ifstream in(liner.file, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) throw std::runtime_error(liner.file + ": cannot read the liner");
+    h = fnv1a(bytes.data(), bytes.size(), h);
+  }
+  return h;
 }
 
 inline std::string hex_digest(std::uint64_t h) {

@@ -17,6 +17,52 @@ Vec3 WallShape::normal(const Vec3& p, double step) const {
   return n > 0.0 ? g / n : Vec3{};
 }
 
+MillFrameLinerWall::MillFrameLinerWall(const Mill& mill, const std::vector<Liner>& liners)
+    : MillShape(mill), on_surface_(1e-12 * mill.radius()) {
+  const double half = 0.5 * mill.length(), tolerance = 1e-9 * mill.radius();
+  for (const Liner& liner : liners) {
+    const TriangleMesh& mesh = liner.mesh();
+    std::vector<Triangle> facets;
+    for (int f = 0; f < mesh.facet_count(); ++f) {
+      const auto& v = mesh.facet(f);
+      const Triangle t{mesh.vertex(v[0]), mesh.vertex(v[1]), mesh.vertex(v[2])};
+      bool seated = false;
+      for (const double plate : {-half, half}) {
+        const bool on_plate = std::abs(t[0].z - plate) <= tolerance &&
+                              std::abs(t[1].z - plate) <= tolerance &&
+                              std::abs(t[2].z - plate) <= tolerance;
+        seated = seated || (on_plate && mesh.facet_normal(f).z * plate > 0.0);
+      }
+      if (!seated) facets.push_back(t);
+    }
+    if (!facets.empty()) wetted_.emplace_back(facets, liner.part() + " (wetted facets)");
+  }
+}
+
+double MillFrameLinerWall::signed_distance(const Vec3& point) const {
+  double d = mill_.mill_frame_signed_distance(point);
+  // Beyond an end plate a liner is asked at the plate: it reaches through the plate as the
+  // analytic bars (infinite prisms) do, so the steel there is as deep as the liner's section.
+  const double half = 0.5 * mill_.length();
+  const Vec3 p{point.x, point.y, std::clamp(point.z, -half, half)};
+  for (const TriangleMesh& mesh : wetted_) {
+    const Vec3& lo = mesh.lower_corner();
+    const Vec3& hi = mesh.upper_corner();
+    double outside2 = 0.0;  // squared distance from p to the liner's box
+    for (int a = 0; a < 3; ++a) {
+      const double gap = std::max({lo[a] - p[a], p[a] - hi[a], 0.0});
+      outside2 += gap * gap;
+    }
+    if (d <= 0.0 ? outside2 > 0.0 : outside2 >= d * d) continue;
+    // A point within round-off of a facet is on the wall, not in the fluid (sd > 0 is fluid):
+    // grid faces that lie exactly on a mesh face (bars aligned with the grid) are then ghosts
+    // as on the analytic bars, not active by a sign from round-off.
+    const double to_mesh = mesh.signed_distance(p);
+    d = std::min(d, std::abs(to_mesh) <= on_surface_ ? 0.0 : to_mesh);
+  }
+  return d;
+}
+
 double TankWall::signed_distance(const Vec3& p) const {
   double d = 1e300;
   for (int a = 0; a < 3; ++a) d = std::min({d, p[a] - lower_[a], upper_[a] - p[a]});

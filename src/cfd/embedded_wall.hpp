@@ -5,9 +5,11 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "cfd/fluid_grid.hpp"
 #include "core/vec3.hpp"
+#include "geometry/liner.hpp"
 #include "geometry/mill.hpp"
 
 namespace millsim {
@@ -66,6 +68,29 @@ class MillFrameWall final : public MillShape {
     return mill_.mill_frame_signed_distance(p);
   }
   Vec3 velocity(const Vec3&) const override { return {}; }
+};
+
+// The same walls with liners (STL meshes, [[mill.liner]]), which are fixed in the mill frame
+// too: the fluid lies outside the steel of every part, so its signed distance is the minimum of
+// the analytic mill's and each liner's (docs/geometry.md, section 8). Cut cells and apertures
+// then come from the surface the DEM's mesh contacts use. A liner is asked only where it could
+// be the nearest wall: a point farther from the liner's bounding box than from the analytic
+// walls is skipped, which assumes the liner's steel lies inside that box (a closed body does;
+// an open liner closed against the shell does when its rim lies on the shell). Facets seated
+// on an end plate (a bar's end caps) are left out, and a point beyond an end plate asks the
+// liners at the plate: no fluid reaches the caps, and in the steel they and the bar's end
+// would pose as the nearest wall, sending the ghost faces' image points through the end plate
+// (FlowSolver::classify_faces). The liners then extend through the plates as the analytic bars
+// do; inside the mill the distance's sign, and so every cut, is unchanged.
+class MillFrameLinerWall final : public MillShape {
+ public:
+  MillFrameLinerWall(const Mill& mill, const std::vector<Liner>& liners);
+  double signed_distance(const Vec3& p) const override;
+  Vec3 velocity(const Vec3&) const override { return {}; }
+
+ private:
+  std::vector<TriangleMesh> wetted_;  // each liner without its facets on the end plates
+  double on_surface_;                 // m: closer to a facet than this is on it (round-off)
 };
 
 // A closed rectangular tank at rest.

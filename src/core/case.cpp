@@ -47,6 +47,28 @@ Schema build_schema() {
              std::nullopt, positive());
   s.add_real("mill.poisson_ratio", "", "Poisson ratio of the mill walls", 0.3,
              between(-1.0, 0.5, false, true));
+  s.add_table_array("mill.liner",
+                    "liners from STL triangle meshes, one [[mill.liner]] table per file, fixed in "
+                    "the mill frame (they turn with the mill) beside the analytic shell, ends and "
+                    "lifters (docs/geometry.md); for now model = \"vof\" only (the DEM's wall "
+                    "stage does not see meshes yet)");
+  s.add_file("mill.liner.file",
+             "STL file (ASCII or binary), relative to the case file's folder; facet normals "
+             "(vertex order) point out of the steel");
+  s.add_string("mill.liner.units", "unit of the STL coordinates (STL carries none)", std::nullopt,
+               {"m", "mm"});
+  s.add_string("mill.liner.part",
+               "the liner's name in the outputs (unique; not shell, low_end, high_end or "
+               "lifter_<k>)",
+               std::nullopt);
+  s.add_real("mill.liner.rotation_deg", "deg", "turn about +z, applied after the unit scaling", 0.0,
+             between(-360.0, 360.0));
+  s.add_vector("mill.liner.offset", "m", "shift applied after the rotation",
+               std::array<double, 3>{0.0, 0.0, 0.0});
+  s.add_real("mill.liner.crease_angle_deg", "deg",
+             "facets meeting at less than this angle form one contact patch (docs/geometry.md, "
+             "section 3)",
+             default_crease_angle_deg, between(0.0, 90.0, false, true));
 
   s.add_integer("particles.count", "number of grinding balls", std::nullopt, between(1, 5e8));
   s.add_real("particles.diameter", "m", "ball diameter", std::nullopt, positive());
@@ -198,8 +220,9 @@ FluidSpec fluid_spec(const CaseFile& f, Case& c) {
     fl.turbulence_substeps = static_cast<int>(f.integer("fluid.turbulence_substeps"));
   fl.turbulence_transport = f.string("fluid.turbulence_transport");
   const std::string frame = f.string("fluid.frame");
+  const bool walls_turn_in_the_fluid = c.mill.lifter_count > 0 || !c.mill.liners.empty();
   fl.frame =
-      frame == "auto" ? (c.mill.lifter_count > 0 && c.model == "vof" ? "mill" : "lab") : frame;
+      frame == "auto" ? (walls_turn_in_the_fluid && c.model == "vof" ? "mill" : "lab") : frame;
   fl.courant = f.real("fluid.courant");
   fl.max_step = f.real("fluid.max_step");
   fl.pressure_tolerance = f.real("fluid.pressure_tolerance");
@@ -236,11 +259,51 @@ FluidSpec fluid_spec(const CaseFile& f, Case& c) {
     f.fail("mill.lifters.count",
            "0 for the coupled models (lifters in the fluid need the mill frame, which only "
            "model = \"vof\" has)");
+  if (!c.mill.liners.empty() && fl.frame == "lab")
+    f.fail("fluid.frame",
+           "mill or auto with [[mill.liner]] (liners are solved at rest in the mill frame, "
+           "docs/geometry.md)");
   if (c.mill.lifter_count > 0 && fl.frame == "lab")
     f.fail("fluid.frame",
            "mill or auto with lifters (lifters in the fluid are solved in the mill frame, "
            "docs/fluid.md)");
   return fl;
+}
+
+bool is_analytic_part_name(const std::string& name) {
+  if (name == "shell" || name == "low_end" || name == "high_end") return true;
+  const std::string lifter = "lifter_";
+  return name.size() > lifter.size() && name.rfind(lifter, 0) == 0 &&
+         name.find_first_not_of("0123456789", lifter.size()) == std::string::npos;
+}
+
+// The [[mill.liner]] tables. Their meshes are read by load_liners (geometry), which `check`
+// and `run` call before anything is written.
+void read_liners(const CaseFile& f, Case& c) {
+  const int count = f.table_count("mill.liner");
+  for (int i = 0; i < count; ++i) {
+    const std::string key = "mill.liner[" + std::to_string(i) + "].";
+    LinerSpec l;
+    l.file = f.file_path(key + "file");
+    l.units = f.string(key + "units");
+    l.part = f.string(key + "part");
+    l.rotation_deg = f.real(key + "rotation_deg");
+    const auto offset = f.vector3(key + "offset");
+    l.offset = {offset[0], offset[1], offset[2]};
+    l.crease_angle_deg = f.real(key + "crease_angle_deg");
+    if (l.part.empty()) f.fail(key + "part", "a non-empty name");
+    if (is_analytic_part_name(l.part))
+      f.fail(key + "part",
+             "a name other than the analytic parts' (shell, low_end, high_end, "
+             "lifter_<k>)");
+    for (const LinerSpec& other : c.mill.liners)
+      if (other.part == l.part) f.fail(key + "part", "a part name no other liner has");
+    c.mill.liners.push_back(l);
+  }
+  if (count > 0 && c.model != "vof")
+    f.fail("model",
+           "\"vof\" with [[mill.liner]]: the DEM's wall stage does not take liners yet, so "
+           "dem, one_way and two_way refuse them (docs/geometry.md)");
 }
 
 Case build_case(const CaseFile& f) {
@@ -281,6 +344,8 @@ Case build_case(const CaseFile& f) {
           "mill.lifters.face_angle_deg",
           "an angle that leaves the lifter top wider than zero (width - 2 height tan(angle) > 0)");
   }
+
+  read_liners(f, c);
 
   ParticleSpec& p = c.particles;
   double r = 0.0;

@@ -4,8 +4,10 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "core/config.hpp"
+#include "core/liner_spec.hpp"
 
 namespace millsim {
 
@@ -20,6 +22,8 @@ struct MillSpec {
   double lifter_face_angle_deg = 0.0;  // both faces, from the radial direction
   double youngs_modulus = 0.0;         // Pa
   double poisson_ratio = 0.3;
+  // [[mill.liner]] tables, files absolute; read and placed by load_liners (geometry/liner.hpp).
+  std::vector<LinerSpec> liners;
 };
 
 struct ParticleSpec {

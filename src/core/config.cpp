@@ -1,6 +1,7 @@
 #include "core/config.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -27,7 +28,7 @@ std::string format_number(double v) {
 
 KeySpec make_spec(const std::string& path, KeyType type, const std::string& unit,
                   const std::string& meaning, Range range) {
-  KeySpec k;
+  KeySpec k;  // Schema::push marks the members of an array of tables
   k.path = path;
   k.type = type;
   k.unit = unit;
@@ -49,6 +50,10 @@ std::string type_name(KeyType t) {
       return "string";
     case KeyType::Boolean:
       return "boolean";
+    case KeyType::Vector3:
+      return "array of 3 numbers";
+    case KeyType::TableArray:
+      return "array of tables";
   }
   return "?";
 }
@@ -64,6 +69,9 @@ std::string expectation(const KeySpec& k) {
     return os.str();
   }
   if (k.type == KeyType::Boolean) return "true or false";
+  if (k.type == KeyType::TableArray) return "tables [[" + k.path + "]] (an array of tables)";
+  if (k.type == KeyType::Vector3)
+    return "an array of 3 finite numbers [x, y, z]" + (k.unit.empty() ? "" : " (" + k.unit + ")");
   os << (k.type == KeyType::Integer ? "an integer" : "a number");
   const bool has_min = k.min > -1e299, has_max = k.max < 1e299;
   if (has_min && has_max) {
@@ -97,10 +105,26 @@ void collect_leaves(const toml::table& t, const std::string& prefix,
         prefix.empty() ? std::string(key.str()) : prefix + "." + std::string(key.str());
     if (auto sub = value.as_table()) {
       collect_leaves(*sub, path, out);
+    } else if (auto array = value.as_array();
+               array && !array->empty() && array->is_array_of_tables()) {
+      for (std::size_t i = 0; i < array->size(); ++i)
+        collect_leaves(*array->get(i)->as_table(), path + "[" + std::to_string(i) + "]", out);
     } else {
       out.emplace_back(path, &value);
     }
   }
+}
+
+// "mill.liner[2].file" -> "mill.liner.file".
+std::string without_indices(const std::string& path) {
+  std::string out;
+  bool in_index = false;
+  for (char ch : path) {
+    if (ch == '[') in_index = true;
+    if (!in_index) out += ch;
+    if (ch == ']') in_index = false;
+  }
+  return out;
 }
 
 std::vector<std::string> split_path(const std::string& path) {
@@ -113,18 +137,25 @@ std::vector<std::string> split_path(const std::string& path) {
 
 }  // namespace
 
+void Schema::push(KeySpec k) {
+  for (const auto& other : keys_)
+    if (other.type == KeyType::TableArray && k.path.rfind(other.path + ".", 0) == 0)
+      k.table_array = other.path;
+  keys_.push_back(std::move(k));
+}
+
 void Schema::add_real(const std::string& path, const std::string& unit, const std::string& meaning,
                       std::optional<double> default_value, Range range) {
   KeySpec k = make_spec(path, KeyType::Real, unit, meaning, range);
   if (default_value) k.default_text = format_number(*default_value);
-  keys_.push_back(k);
+  push(k);
 }
 
 void Schema::add_integer(const std::string& path, const std::string& meaning,
                          std::optional<long long> default_value, Range range) {
   KeySpec k = make_spec(path, KeyType::Integer, "", meaning, range);
   if (default_value) k.default_text = std::to_string(*default_value);
-  keys_.push_back(k);
+  push(k);
 }
 
 void Schema::add_string(const std::string& path, const std::string& meaning,
@@ -133,30 +164,54 @@ void Schema::add_string(const std::string& path, const std::string& meaning,
   KeySpec k = make_spec(path, KeyType::String, "", meaning, {});
   if (default_value) k.default_text = '"' + *default_value + '"';
   k.choices = std::move(choices);
-  keys_.push_back(k);
+  push(k);
 }
 
 void Schema::add_boolean(const std::string& path, const std::string& meaning,
                          std::optional<bool> default_value) {
   KeySpec k = make_spec(path, KeyType::Boolean, "", meaning, {});
   if (default_value) k.default_text = *default_value ? "true" : "false";
-  keys_.push_back(k);
+  push(k);
+}
+
+void Schema::add_vector(const std::string& path, const std::string& unit,
+                        const std::string& meaning,
+                        std::optional<std::array<double, 3>> default_value) {
+  KeySpec k = make_spec(path, KeyType::Vector3, unit, meaning, {});
+  if (default_value)
+    k.default_text = "[" + format_number((*default_value)[0]) + ", " +
+                     format_number((*default_value)[1]) + ", " +
+                     format_number((*default_value)[2]) + "]";
+  push(k);
+}
+
+void Schema::add_file(const std::string& path, const std::string& meaning) {
+  KeySpec k = make_spec(path, KeyType::String, "", meaning, {});
+  k.file_path = true;
+  push(k);
+}
+
+void Schema::add_table_array(const std::string& path, const std::string& meaning) {
+  push(make_spec(path, KeyType::TableArray, "", meaning, {}));
 }
 
 const KeySpec* Schema::find(const std::string& path) const {
+  const std::string key = without_indices(path);
   for (const auto& k : keys_)
-    if (k.path == path) return &k;
+    if (k.path == key) return &k;
   return nullptr;
 }
 
 std::string Schema::describe() const {
   std::ostringstream os;
   for (const auto& k : keys_) {
-    os << k.path << "  (" << type_name(k.type) << (k.unit.empty() ? "" : ", " + k.unit) << ")\n"
+    os << k.path << "  (" << type_name(k.type) << (k.unit.empty() ? "" : ", " + k.unit)
+       << (k.table_array.empty() ? "" : ", in each [[" + k.table_array + "]] table") << ")\n"
        << "    " << k.meaning << "\n"
        << "    expected: " << expectation(k) << "; default: "
-       << (k.default_text.empty() ? "none (required, or derived as the meaning says)"
-                                  : k.default_text)
+       << (k.type == KeyType::TableArray ? "none (optional: no tables)"
+           : k.default_text.empty()      ? "none (required, or derived as the meaning says)"
+                                         : k.default_text)
        << "\n";
   }
   return os.str();
@@ -193,8 +248,13 @@ CaseFile CaseFile::parse(const Schema& schema, const std::string& text, const st
       throw ConfigError("--set " + o + ": expected key.path=value");
     const std::string path = o.substr(0, eq), value = o.substr(eq + 1);
     const std::string origin = "--set " + o;
-    if (!schema.find(path))
-      throw ConfigError(origin + ": unknown key " + path + " (see `millsim describe`)");
+    const KeySpec* key = schema.find(path);
+    if (!key) throw ConfigError(origin + ": unknown key " + path + " (see `millsim describe`)");
+    if (key->type == KeyType::TableArray || !key->table_array.empty()) {
+      const std::string table = key->type == KeyType::TableArray ? key->path : key->table_array;
+      throw ConfigError(origin + ": the [[" + table +
+                        "]] tables cannot be changed with --set: edit the case file");
+    }
     toml::table parsed;
     bool is_value = true;
     try {
@@ -232,6 +292,10 @@ void CaseFile::validate() {
     if (!k)
       throw ConfigError(origin(path) + ": " + path + " = " + node_text(*n) +
                         ": unknown key (see `millsim describe` for the keys)");
+    if (!k->table_array.empty() && path.find('[') == std::string::npos)
+      throw ConfigError(origin(path) + ": " + path + " = " + node_text(*n) + ": expected " +
+                        k->path.substr(k->table_array.size() + 1) + " inside [[" + k->table_array +
+                        "]] tables (an array of tables)");
     bool type_ok = false;
     switch (k->type) {
       case KeyType::Integer:
@@ -246,6 +310,16 @@ void CaseFile::validate() {
       case KeyType::Boolean:
         type_ok = n->is_boolean();
         break;
+      case KeyType::TableArray:  // a non-empty array of tables was collected table by table
+        type_ok = n->is_array() && n->as_array()->empty();
+        break;
+      case KeyType::Vector3: {
+        const toml::array* a = n->as_array();
+        type_ok = a && a->size() == 3;
+        for (std::size_t i = 0; type_ok && i < 3; ++i)
+          type_ok = a->get(i)->is_number() && std::isfinite(a->get(i)->value<double>().value());
+        break;
+      }
     }
     if (!type_ok) fail(path, expectation(*k));
     if (k->type == KeyType::Integer || k->type == KeyType::Real) {
@@ -298,8 +372,8 @@ void CaseFile::fail(const std::string& path, const std::string& expected) const 
 
 namespace {
 template <typename T>
-T default_or_fail(const CaseFile& c, const KeySpec& k) {
-  if (k.default_text.empty()) c.fail(k.path, expectation(k));
+T default_or_fail(const CaseFile& c, const KeySpec& k, const std::string& path) {
+  if (k.default_text.empty()) c.fail(path, expectation(k));
   toml::table t = toml::parse("v = " + k.default_text);
   return t.get("v")->value<T>().value();
 }
@@ -308,30 +382,86 @@ T default_or_fail(const CaseFile& c, const KeySpec& k) {
 double CaseFile::real(const std::string& path) const {
   const KeySpec& k = spec(path);
   if (const toml::node* n = node(path)) return n->value<double>().value();
-  return default_or_fail<double>(*this, k);
+  return default_or_fail<double>(*this, k, path);
 }
 
 long long CaseFile::integer(const std::string& path) const {
   const KeySpec& k = spec(path);
   if (const toml::node* n = node(path)) return n->value<long long>().value();
-  return default_or_fail<long long>(*this, k);
+  return default_or_fail<long long>(*this, k, path);
 }
 
 std::string CaseFile::string(const std::string& path) const {
   const KeySpec& k = spec(path);
   if (const toml::node* n = node(path)) return n->value<std::string>().value();
-  return default_or_fail<std::string>(*this, k);
+  return default_or_fail<std::string>(*this, k, path);
 }
 
 bool CaseFile::boolean(const std::string& path) const {
   const KeySpec& k = spec(path);
   if (const toml::node* n = node(path)) return n->value<bool>().value();
-  return default_or_fail<bool>(*this, k);
+  return default_or_fail<bool>(*this, k, path);
+}
+
+std::array<double, 3> CaseFile::vector3(const std::string& path) const {
+  const KeySpec& k = spec(path);
+  const toml::node* n = node(path);
+  toml::table parsed;
+  if (!n) {
+    if (k.default_text.empty()) fail(path, expectation(k));
+    parsed = toml::parse("v = " + k.default_text);
+    n = parsed.get("v");
+  }
+  const toml::array& a = *n->as_array();
+  return {a.get(0)->value<double>().value(), a.get(1)->value<double>().value(),
+          a.get(2)->value<double>().value()};
+}
+
+namespace {
+std::string resolve_file(const std::string& source, const std::string& name) {
+  const std::filesystem::path file(name);
+  if (file.is_absolute()) return file.lexically_normal().string();
+  return std::filesystem::absolute(std::filesystem::path(source).parent_path() / file)
+      .lexically_normal()
+      .string();
+}
+}  // namespace
+
+std::string CaseFile::file_path(const std::string& path) const {
+  return resolve_file(source_, string(path));
+}
+
+int CaseFile::table_count(const std::string& path) const {
+  const toml::node* n = node(path);
+  const toml::array* a = n ? n->as_array() : nullptr;
+  return a ? static_cast<int>(a->size()) : 0;
 }
 
 std::string CaseFile::resolved_toml() const {
   toml::table out = table_;
+  // Each table of an array of tables gets its members' defaults, and its files absolute.
+  for (const auto& array_key : schema_->keys()) {
+    if (array_key.type != KeyType::TableArray) continue;
+    toml::node* n = out.at_path(array_key.path).node();
+    toml::array* tables = n ? n->as_array() : nullptr;
+    if (!tables) continue;
+    for (std::size_t i = 0; i < tables->size(); ++i) {
+      toml::table* t = tables->get(i)->as_table();
+      const std::string prefix = array_key.path + "[" + std::to_string(i) + "]";
+      for (const auto& k : schema_->keys()) {
+        if (k.table_array != array_key.path) continue;
+        const std::string name = k.path.substr(array_key.path.size() + 1);
+        if (k.file_path && t->get(name)) {
+          t->insert_or_assign(name, file_path(prefix + "." + name));
+        } else if (!t->get(name) && !k.default_text.empty()) {
+          toml::table parsed = toml::parse("v = " + k.default_text);
+          t->insert_or_assign(name, *parsed.get("v"));
+        }
+      }
+    }
+  }
   for (const auto& k : schema_->keys()) {
+    if (!k.table_array.empty() || k.type == KeyType::TableArray) continue;
     if (has(k.path) || k.default_text.empty()) continue;
     toml::table parsed = toml::parse("v = " + k.default_text);
     const auto parts = split_path(k.path);

@@ -8,6 +8,7 @@
 
 #include <toml++/toml.h>
 
+#include <array>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -21,7 +22,9 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class KeyType { Integer, Real, String, Boolean };
+// Vector3: an array of three numbers. TableArray: an array of tables ([[mill.liner]]) whose
+// members are the keys below its path; in a file they appear as "mill.liner[0].file".
+enum class KeyType { Integer, Real, String, Boolean, Vector3, TableArray };
 
 struct KeySpec {
   std::string path;  // dotted, e.g. "particles.fill.radius"
@@ -32,6 +35,8 @@ struct KeySpec {
   double min = -1e300, max = 1e300;
   bool min_inclusive = true, max_inclusive = true;
   std::vector<std::string> choices;  // for strings
+  std::string table_array;           // the array of tables this key belongs to ("" = none)
+  bool file_path = false;            // a string naming a file relative to the case file
 };
 
 // A bound on a real or integer key, used to build the schema readably.
@@ -53,12 +58,22 @@ class Schema {
                   std::optional<std::string> default_value, std::vector<std::string> choices = {});
   void add_boolean(const std::string& path, const std::string& meaning,
                    std::optional<bool> default_value);
+  void add_vector(const std::string& path, const std::string& unit, const std::string& meaning,
+                  std::optional<std::array<double, 3>> default_value);
+  // A file name, relative to the case file's folder unless absolute; written absolute in the
+  // resolved case (so that `resume` finds it from the output folder).
+  void add_file(const std::string& path, const std::string& meaning);
+  // An array of tables; the keys added after it under "path." are its members.
+  void add_table_array(const std::string& path, const std::string& meaning);
 
+  // The key of `path`, with any table index left out ("mill.liner[2].file" ->
+  // "mill.liner.file"); nullptr for an unknown key.
   const KeySpec* find(const std::string& path) const;
   const std::vector<KeySpec>& keys() const { return keys_; }
   std::string describe() const;  // the table printed by `millsim describe`
 
  private:
+  void push(KeySpec k);  // marks members of an earlier array of tables
   std::vector<KeySpec> keys_;
 };
 
@@ -77,6 +92,11 @@ class CaseFile {
   long long integer(const std::string& path) const;
   std::string string(const std::string& path) const;
   bool boolean(const std::string& path) const;
+  std::array<double, 3> vector3(const std::string& path) const;
+  // A file key's value resolved against the case file's folder (absolute, normalised).
+  std::string file_path(const std::string& path) const;
+  // Number of tables in an array of tables (0 when absent).
+  int table_count(const std::string& path) const;
 
   // "SOURCE: key = value: expected WHAT" - for cross-key checks done by the caller.
   [[noreturn]] void fail(const std::string& path, const std::string& expected) const;

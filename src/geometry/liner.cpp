@@ -117,6 +117,40 @@ Liner load_liner(const LinerSpec& spec, const std::string& base_dir, const Liner
   return Liner(TriangleMesh(stl, path), spec.part, spec.crease_angle_deg);
 }
 
+std::vector<Liner> load_liners(const Case& c, const std::string& case_source) {
+  LinerBounds bounds;
+  bounds.mill_radius = c.mill.radius;
+  bounds.mill_length = c.mill.length;
+  if (model_has_particles(c.model)) {
+    bounds.fill_radius = c.particles.fill_radius;
+    bounds.fill_length = c.particles.fill_length;
+  }
+  std::vector<Liner> liners;
+  liners.reserve(c.mill.liners.size());
+  for (std::size_t i = 0; i < c.mill.liners.size(); ++i) {
+    try {
+      liners.push_back(load_liner(c.mill.liners[i], "", bounds));
+    } catch (const MeshError& e) {
+      if (case_source.empty()) throw;
+      throw MeshError(case_source + ": mill.liner[" + std::to_string(i) + "].file: " + e.what());
+    }
+  }
+  return liners;
+}
+
+double enclosed_volume(const TriangleMesh& mesh) {
+  // V = (1/6) sum over facets of a . (b x c), about a point inside the mesh's box to keep the
+  // round-off small.
+  const Vec3 centre = 0.5 * (mesh.lower_corner() + mesh.upper_corner());
+  double six_volume = 0.0;
+  for (int f = 0; f < mesh.facet_count(); ++f) {
+    const auto& v = mesh.facet(f);
+    six_volume += dot(mesh.vertex(v[0]) - centre,
+                      cross(mesh.vertex(v[1]) - centre, mesh.vertex(v[2]) - centre));
+  }
+  return six_volume / 6.0;
+}
+
 int Liner::contacts(const Vec3& centre, double radius, double angle, double omega, int part,
                     WallHit* hits, int max_hits) const {
   const double c = std::cos(angle), s = std::sin(angle);

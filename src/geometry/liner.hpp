@@ -1,7 +1,7 @@
 // A liner: a triangle mesh from an STL file placed in the mill frame (scaled, turned about
 // the axis, offset), checked against the mill it goes into, and answering sphere contacts
 // in the same form as the analytic walls (WallHit, lab frame). docs/geometry.md, sections
-// 3-5. The case file's [[mill.liner]] tables map onto LinerSpec (not parsed yet).
+// 3-5. The case file's [[mill.liner]] tables are LinerSpecs (src/core/liner_spec.hpp).
 #pragma once
 
 #include <cmath>
@@ -9,21 +9,13 @@
 #include <utility>
 #include <vector>
 
+#include "core/liner_spec.hpp"
 #include "core/vec3.hpp"
 #include "geometry/mesh_contacts.hpp"
 #include "geometry/mill.hpp"
 #include "geometry/triangle_mesh.hpp"
 
 namespace millsim {
-
-struct LinerSpec {
-  std::string file;           // relative to base_dir unless absolute
-  std::string units;          // "m" | "mm"
-  std::string part;           // name in the outputs
-  double rotation_deg = 0.0;  // about +z, after scaling
-  Vec3 offset;                // m, after the rotation
-  double crease_angle_deg = default_crease_angle_deg;
-};
 
 // Where the liner must leave room: the mill and the charge's fill cylinder (m).
 struct LinerBounds {
@@ -67,6 +59,16 @@ class Liner {
 // with a vertex outside the mill by more than liner_outside_tolerance; a liner that reaches
 // into the fill cylinder.
 Liner load_liner(const LinerSpec& spec, const std::string& base_dir, const LinerBounds& bounds);
+
+// Every [[mill.liner]] of a case, placed and checked against the case's mill and, for the
+// models with particles, its fill cylinder. Throws MeshError, one line naming the file and,
+// when `case_source` is given, first the case file and the table's key:
+// "case.toml: mill.liner[0].file: /abs/lifters.stl: empty: no facets".
+std::vector<Liner> load_liners(const Case& c, const std::string& case_source = "");
+
+// Volume enclosed by a closed, outward-oriented mesh (the divergence theorem over its facets):
+// the steel of a liner made of closed bodies (bars). Meaningless for an open mesh.
+double enclosed_volume(const TriangleMesh& mesh);
 
 // The same checks on placed facets (for tests and meshes made in memory).
 void check_liner_placement(const std::vector<Triangle>& facets,

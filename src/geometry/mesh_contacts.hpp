@@ -10,6 +10,7 @@
 
 #include <vector>
 
+#include "core/liner_spec.hpp"  // default_crease_angle_deg
 #include "core/vec3.hpp"
 #include "geometry/triangle_mesh.hpp"
 
@@ -23,8 +24,6 @@ struct MeshContact {
   Feature feature;
   int feature_id;  // facet, mesh edge or mesh vertex
 };
-
-inline constexpr double default_crease_angle_deg = 15.0;
 
 // Appends to `out` the contacts of a ball (centre, radius) with the mesh. `touching` must be
 // every facet closer than `radius` to the centre, as TriangleMesh::facets_within gives them

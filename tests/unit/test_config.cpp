@@ -192,8 +192,8 @@ TEST(Config, EveryShippedCaseIsValid) {
     text.erase(model_line, text.find('\n', model_line + 1) - model_line);
     if (stem == c.model) folders[entry.path().parent_path()][c.model] = text;
   }
-  EXPECT_GE(checked, 9) << "cases/ holds 9 cases: seed/ and quick/ with the four models, and "
-                           "quick/vof_lifters.toml";
+  EXPECT_GE(checked, 10) << "cases/ holds 10 cases: seed/ and quick/ with the four models, "
+                            "quick/vof_lifters.toml and quick/vof_liner.toml";
   for (const auto& [folder, models] : folders) {
     ASSERT_EQ(models.size(), 4u) << folder;
     for (const auto& [model, text] : models)

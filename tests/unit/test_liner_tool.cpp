@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 
@@ -108,6 +110,22 @@ TEST_F(LinerTool, WaveLinerIsAnOpenInwardTube) {
   // Normals towards the axis: the trough at 6 o'clock lies at the shell, the charge above it.
   EXPECT_GT(mesh.signed_distance({0.0, -0.14, 0.0}), 0.0);
   EXPECT_LT(mesh.signed_distance({0.0, -0.16, 0.0}), 0.0);
+}
+
+// cases/quick/liners/lifters8.stl is the tool's output for the command in
+// cases/quick/vof_liner.toml, byte for byte (the committed mesh cannot drift from the tool).
+TEST_F(LinerTool, QuickLinerCaseMeshIsTheToolsOutput) {
+  const std::string path = write(
+      "lifters --radius 0.15 --length 0.05 --count 8 --height 0.015 --width 0.015 "
+      "--face-angle-deg 10 --units mm",
+      "lifters8.stl");
+  const auto slurp = [](const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  const std::string committed = slurp(MILLSIM_SOURCE_DIR "/cases/quick/liners/lifters8.stl");
+  EXPECT_FALSE(committed.empty());
+  EXPECT_EQ(slurp(path), committed) << "regenerate with the command in cases/quick/vof_liner.toml";
 }
 
 }  // namespace

@@ -1,0 +1,164 @@
+// The command line with [[mill.liner]] (docs/geometry.md, sections 4, 5 and 8): `check` reads
+// the quick liner case and its mesh; the pure-VOF model runs it in the mill frame, where the
+// STL bars stand for vof_lifters.toml's analytic bars (the same open volume to 1e-9 and the
+// same drive power to 1e-6: the two walls' distances agree to 4e-11 m and their normals to
+// 2e-8, FluidLiner.StlBarsCutLikeTheAnalyticBars; measured 4e-11). The grid is 11 mm, not the
+// 10 mm of the other short runs: at 10 mm the tops of the bars at 0, 90, 180 and 270 degrees lie
+// exactly on grid faces, and whether such a face is fluid is decided by round-off in the
+// analytic bars (the liner's wall puts it on the wall), which moved the power by 17 %. A stop
+// and resume changes no bit, and a changed STL refuses to resume; every bad liner is refused
+// with one line and nothing written.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "cli_support.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using namespace millsim::cli_test;
+
+const std::string short_run =
+    " --quiet --threads 2 --set fluid.cell_size=0.011 --set time.settle=0.05 "
+    "--set time.end=0.3 --set average.start=0.15 --set output.every=0.1 "
+    "--set output.checkpoint_every=0.1 --set output.plots=false";
+
+void write_file(const fs::path& p, const std::string& text) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p) << text;
+}
+
+// The quick liner case and its mesh copied into `folder` (so that a test may change them).
+fs::path copy_liner_case(const fs::path& folder) {
+  fs::create_directories(folder / "liners");
+  fs::copy_file(source + "/cases/quick/vof_liner.toml", folder / "vof_liner.toml");
+  fs::copy_file(source + "/cases/quick/liners/lifters8.stl", folder / "liners" / "lifters8.stl");
+  return folder / "vof_liner.toml";
+}
+
+TEST(CliLiner, CheckReadsTheQuickLinerCase) {
+  const Result r = run("check " + source + "/cases/quick/vof_liner.toml");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("ok (model vof"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("mill frame, liner lifters of 96 facets"), std::string::npos) << r.output;
+}
+
+TEST(CliLiner, StlBarsRunLikeTheAnalyticBarsResumeAndRefuseAChangedMesh) {
+  Scratch s;
+  const fs::path case_file = copy_liner_case(s / "case");
+  const fs::path a = s / "a", b = s / "b", bars = s / "bars";
+  const Result r = run("run " + case_file.string() + short_run + " --out " + a.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto sa = summary(a);
+  EXPECT_EQ(sa["status"], "complete");
+  EXPECT_EQ(sa["fluid_frame"], "mill");
+  EXPECT_EQ(sa["lifters"], 0);
+  ASSERT_EQ(sa["liners"].size(), 1u);
+  EXPECT_EQ(sa["liners"][0]["part"], "lifters");
+  EXPECT_EQ(sa["liners"][0]["facets"], 96);
+  EXPECT_LT(static_cast<double>(sa["slurry_mass_error_rel_max_step"]), 1e-10);
+  EXPECT_NE(slurp(a / "case.toml").find((s / "case" / "liners" / "lifters8.stl").string()),
+            std::string::npos)
+      << "the resolved case names the mesh by its absolute path";
+  // The mill's VTK surface carries the liner's facets.
+  EXPECT_NE(slurp(a / "vtk" / "mill_000000.vtp").find("<Piece"), std::string::npos);
+
+  const Result analytic = run("run " + source + "/cases/quick/vof_lifters.toml" + short_run +
+                              " --out " + bars.string());
+  ASSERT_EQ(analytic.code, 0) << analytic.output;
+  const auto sl = summary(bars);
+  const double volume_a = sa["fluid_open_volume_m3"], volume_l = sl["fluid_open_volume_m3"];
+  EXPECT_NEAR(volume_a / volume_l, 1.0, 1e-9) << "the same cut cells as the analytic bars";
+  EXPECT_EQ(sa["fluid_cells"], sl["fluid_cells"]);
+  EXPECT_NEAR(static_cast<double>(sa["geometry_volume_error_rel"]),
+              static_cast<double>(sl["geometry_volume_error_rel"]), 1e-6);
+  const double power_a = sa["power_W"], power_l = sl["power_W"];
+  std::printf("[ measured ] power with STL bars %.6g W, with the analytic bars %.6g W\n", power_a,
+              power_l);
+  EXPECT_NEAR(power_a / power_l, 1.0, 1e-6) << "reference: the analytic bars' run";
+
+  const Result stopped =
+      run("run " + case_file.string() + short_run + " --out " + b.string() + " --stop-at 0.2");
+  ASSERT_EQ(stopped.code, 0) << stopped.output;
+  // A changed mesh (here only its name line) is another case: resume refuses it.
+  const fs::path stl = s / "case" / "liners" / "lifters8.stl";
+  const std::string original = slurp(stl);
+  write_file(stl, "solid changed" + original.substr(original.find('\n')));
+  const Result refused = run("resume " + b.string() + " --threads 2 --quiet");
+  EXPECT_EQ(refused.code, 2) << refused.output;
+  EXPECT_NE(refused.output.find("belongs to another case"), std::string::npos) << refused.output;
+  write_file(stl, original);
+  const Result resumed = run("resume " + b.string() + " --threads 2 --quiet");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  const auto sb = summary(b);
+  EXPECT_EQ(sa["state_digest"], sb["state_digest"]) << "resumed run differs from uninterrupted";
+  EXPECT_EQ(sa["power_W"], sb["power_W"]);
+}
+
+// One bad input: the case file's text (with the liner table), the meshes to write next to it,
+// and what the one-line message must contain.
+struct BadLiner {
+  std::string name, table, stl, fragment, extra_args;
+};
+
+TEST(CliLiner, BadLinersAreOneLineAndWriteNothing) {
+  Scratch s;
+  const std::string base = slurp(source + "/cases/quick/vof_liner.toml");
+  const std::string table =
+      "[[mill.liner]]\nfile = \"liners/lifters8.stl\"  # relative to this file's folder\n"
+      "units = \"mm\"\npart = \"lifters\"\n";
+  ASSERT_NE(base.find(table), std::string::npos) << "cases/quick/vof_liner.toml changed";
+  const std::string good_stl = slurp(source + "/cases/quick/liners/lifters8.stl");
+  const std::string nan_stl =
+      "solid bad\nfacet normal 0 0 1\nouter loop\nvertex 0 -0.14 0\nvertex nan -0.14 0\n"
+      "vertex 0 -0.13 0.01\nendloop\nendfacet\nendsolid bad\n";
+  const std::string outside_stl =
+      "solid far\nfacet normal 0 0 1\nouter loop\nvertex 0 -0.14 0\nvertex 0.01 -0.4 0\n"
+      "vertex 0 -0.13 0.01\nendloop\nendfacet\nendsolid far\n";
+  const auto liner = [](const std::string& file, const std::string& units) {
+    return "[[mill.liner]]\nfile = \"" + file + "\"\nunits = \"" + units + "\"\npart = \"x\"\n";
+  };
+  const std::vector<BadLiner> cases = {
+      {"missing", liner("liners/none.stl", "mm"), "", "none.stl: cannot open", ""},
+      {"empty", liner("liners/l.stl", "mm"), "solid e\nendsolid e\n", "l.stl: empty", ""},
+      {"nan", liner("liners/l.stl", "m"), nan_stl, "non-finite coordinate", ""},
+      {"outside", liner("liners/l.stl", "m"), outside_stl, "lies outside the mill", ""},
+      {"units", liner("liners/l.stl", "m"), good_stl, "implausible units", ""},
+      {"unit name", liner("liners/l.stl", "cm"), good_stl,
+       "mill.liner[0].units = \"cm\": expected one of \"m\", \"mm\"", ""},
+      {"dem", table, good_stl, "the DEM's wall stage does not take liners yet", "--set model=dem"},
+      {"two_way", table, good_stl, "the DEM's wall stage does not take liners yet",
+       "--set model=two_way"},
+      {"lab", table, good_stl, "fluid.frame = \"lab\": expected mill or auto with [[mill.liner]]",
+       "--set fluid.frame=lab"},
+      {"set", table, good_stl, "cannot be changed with --set", "--set mill.liner[0].units=m"},
+  };
+  int k = 0;
+  for (const BadLiner& bad : cases) {
+    const fs::path folder = s / ("case" + std::to_string(k++));
+    std::string text = base;
+    text.replace(text.find(table), table.size(), bad.table);
+    write_file(folder / "case.toml", text);
+    if (!bad.stl.empty()) write_file(folder / "liners" / "l.stl", bad.stl);
+    if (bad.table == table) write_file(folder / "liners" / "lifters8.stl", bad.stl);
+    const fs::path out = folder / "never";
+    for (const std::string command : {"run", "check"}) {
+      const Result r = run(command + " " + (folder / "case.toml").string() + " " + bad.extra_args +
+                           (command == "run" ? " --out " + out.string() : ""));
+      EXPECT_EQ(r.code, 2) << bad.name << ": " << r.output;
+      EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << bad.name << r.output;
+      EXPECT_NE(r.output.find(bad.fragment), std::string::npos) << bad.name << ": " << r.output;
+      const std::string source_named =
+          bad.extra_args.empty() ? (folder / "case.toml").string() : "--set";
+      EXPECT_NE(r.output.find(source_named), std::string::npos) << bad.name << ": " << r.output;
+      EXPECT_FALSE(fs::exists(out)) << bad.name;
+    }
+  }
+}
+
+}  // namespace
