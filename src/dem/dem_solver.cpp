@@ -299,6 +299,7 @@ void DemSolver::contact_forces() {
     thread_spectrum_.assign(threads, CollisionSpectrum{});
   }
   if (pairs_.threads() != threads) pairs_.partition(neighbours_, threads);
+  if (wall_stage_.threads() != threads) wall_stage_.prepare(threads);
   {
     ScopedStage timing(timers_, stage_pairs_);
     pair_forces();
@@ -328,103 +329,15 @@ void DemSolver::pair_forces() {
   throw SimulationError(msg);
 }
 
-namespace {
-// Candidates per block of the torque and force sums: partial sums of fixed blocks, added in
-// block order, give the same total for any thread count.
-constexpr std::size_t wall_block = 64;
-}  // namespace
-
 void DemSolver::wall_forces() {
-  Particles &p = particles_;
-  const double dt = settings_.time_step;
-  const ContactLaw law = settings_.wall_law;
-  const bool record = record_impacts_;
-  const Mill *mill = mill_ ? &*mill_ : nullptr;
-  const int plane_first = lifter_first + (mill ? mill->lifter_count() : 0);
-  const std::size_t candidates = walls_.size();
-  const std::size_t blocks = (candidates + wall_block - 1) / wall_block;
-  std::vector<WallSums> &sums = wall_sums_;
-  sums.assign(blocks, WallSums{});
-  double worst_overlap = 0.0;
-
-#pragma omp parallel reduction(max : worst_overlap)
-  {
-    CollisionSpectrum &spectrum = thread_spectrum_[omp_get_thread_num()];
-#pragma omp for schedule(static)
-    for (std::size_t block = 0; block < blocks; ++block) {
-      WallSums sum;
-      const std::size_t c_end = std::min(candidates, (block + 1) * wall_block);
-      for (std::size_t c = block * wall_block; c < c_end; ++c) {
-        const std::size_t i = walls_.ball[c];
-        const Vec3 x = p.position[i], v = p.velocity[i], w = p.angular_velocity[i];
-        const double r = p.radius[i];
-        WallHit hits[max_wall_hits];
-        int count = mill ? mill->contacts(x, r, hits) : 0;
-        for (std::size_t k = 0; k < planes_.size() && count < max_wall_hits; ++k)
-          count += plane_contact(planes_[k], plane_first + static_cast<int>(k), x, r, hits[count]);
-        count = std::min(count, max_wall_hits);
-
-        int *part = &walls_.part[c * WallContacts::slots];
-        Vec3 *history = &walls_.history[c * WallContacts::slots];
-        bool used[WallContacts::slots] = {};
-        Vec3 f{}, t{};
-        for (int h = 0; h < count; ++h) {
-          const WallHit &hit = hits[h];
-          int slot = -1;
-          for (int s = 0; s < WallContacts::slots; ++s)
-            if (part[s] == hit.part) slot = s;
-          ContactState cs;
-          cs.overlap = hit.overlap;
-          cs.normal = hit.normal;
-          cs.relative_velocity = v - r * cross(w, hit.normal) - hit.wall_velocity;
-          cs.relative_spin = w - hit.wall_spin;
-          cs.effective_radius = r;
-          cs.effective_mass = p.mass[i];
-          if (slot < 0) {  // a new contact
-            for (int s = 0; s < WallContacts::slots && slot < 0; ++s)
-              if (part[s] < 0) slot = s;
-            part[slot] = hit.part;
-            history[slot] = Vec3{};
-            if (record) {
-              const double vn = dot(cs.relative_velocity, hit.normal);
-              spectrum.record(CollisionSpectrum::particle_wall, 0.5 * cs.effective_mass * vn * vn);
-            }
-          }
-          used[slot] = true;
-          const ContactForce cf = hertz_mindlin_force(law, cs, dt, history[slot]);
-          f += cf.force;
-          t += r * cross(-hit.normal, cf.tangential_force) + cf.rolling_torque;
-          // Reaction on the wall: force -F at the contact point, torque -T_rolling.
-          if (hit.part < plane_first) {
-            const double torque_z = cross(hit.point, -cf.force).z - cf.rolling_torque.z;
-            if (hit.part == shell_part)
-              sum.shell += torque_z;
-            else if (hit.part < lifter_first)
-              sum.ends += torque_z;
-            else
-              sum.lifters += torque_z;
-          }
-          sum.force -= cf.force;
-          worst_overlap = std::max(worst_overlap, hit.overlap / r);
-        }
-        for (int s = 0; s < WallContacts::slots; ++s)
-          if (!used[s]) part[s] = -1;
-        p.force[i] += f;
-        p.torque[i] += t;
-      }
-      sums[block] = sum;
-    }
-  }
-  WallTorque total;
-  Vec3 force{};
-  for (const WallSums &s : sums) {
-    total.shell += s.shell;
-    total.ends += s.ends;
-    total.lifters += s.lifters;
-    force += s.force;
-  }
-  wall_torque_ = total;
-  wall_force_ = force;
+  const WallOutcome out =
+      wall_stage_.run(settings_.wall_law, settings_.time_step, uniform_material_, particles_,
+                      walls_, mill(), planes_, record_impacts_, thread_spectrum_);
+  wall_torque_.shell = out.torque[torque_shell];
+  wall_torque_.ends = out.torque[torque_ends];
+  wall_torque_.lifters = out.torque[torque_lifters];
+  wall_force_ = out.force;
+  const double worst_overlap = out.worst_overlap;
   if (worst_overlap > settings_.max_overlap_fraction) {
     char msg[300];
     std::snprintf(

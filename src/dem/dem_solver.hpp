@@ -6,9 +6,9 @@
 //
 // Each stage is a loop over a narrow view of the particle arrays (structure of arrays): the
 // pair stage over the neighbour-list entries of each thread's block of slots, the wall stage
-// over the balls within reach of a wall. No stage keeps full-length per-thread arrays: pair
-// forces on a partner in another thread's block are deferred and added after the loop in a
-// fixed order (dem/pair_forces.hpp).
+// over the balls within reach of a wall (dem/wall_forces.hpp). No stage keeps full-length
+// per-thread arrays: pair forces on a partner in another thread's block are deferred and added
+// after the loop in a fixed order (dem/pair_forces.hpp).
 #pragma once
 
 #include <array>
@@ -26,6 +26,7 @@
 #include "dem/pair_forces.hpp"
 #include "dem/particles.hpp"
 #include "dem/wall_contacts.hpp"
+#include "dem/wall_forces.hpp"
 #include "geometry/mill.hpp"
 
 namespace millsim {
@@ -111,6 +112,7 @@ class DemSolver {
   NeighbourList neighbours_;
   WallContacts walls_;
   PairStage pairs_;
+  WallStage wall_stage_;
 
   double time_ = 0.0;
   std::uint64_t steps_ = 0;
@@ -121,11 +123,6 @@ class DemSolver {
 
   WallTorque wall_torque_;
   Vec3 wall_force_;
-  struct WallSums {  // one block of wall candidates' torques and force on the walls
-    double shell = 0.0, ends = 0.0, lifters = 0.0;
-    Vec3 force;
-  };
-  std::vector<WallSums> wall_sums_;
   std::vector<CollisionSpectrum> thread_spectrum_;
   CollisionSpectrum spectrum_;
 

@@ -37,12 +37,12 @@ Mill::Mill(const MillSpec& spec)
 }
 
 Vec3 Mill::to_mill_frame(const Vec3& lab) const {
-  const double c = std::cos(angle_), s = std::sin(angle_);
+  const double c = cos_angle_, s = sin_angle_;
   return {c * lab.x + s * lab.y, -s * lab.x + c * lab.y, lab.z};
 }
 
 Vec3 Mill::to_lab_frame(const Vec3& m) const {
-  const double c = std::cos(angle_), s = std::sin(angle_);
+  const double c = cos_angle_, s = sin_angle_;
   return {c * m.x - s * m.y, s * m.x + c * m.y, m.z};
 }
 
@@ -69,62 +69,41 @@ double polygon_distance(const Mill::Polygon& poly, double px, double py, double&
 }
 
 int Mill::contacts(const Vec3& c, double r, WallHit* hits) const {
-  int n = 0;
-  const Vec3 spin{0.0, 0.0, angular_velocity_};
-  auto velocity_at = [&](const Vec3& p) { return cross(spin, p); };
+  int n = shell_contact(c, r, hits[0]);
+  n += end_contact(0, c, r, hits[n]);
+  n += end_contact(1, c, r, hits[n]);
+  return n + lifter_contacts(c, r, hits + n, max_wall_hits - n);
+}
 
+int Mill::lifter_contacts(const Vec3& c, double r, WallHit* hits, int room) const {
   const double rho2 = c.x * c.x + c.y * c.y;
-  const double inner = radius_ - r;
-  const double rho = rho2 > inner * inner ? std::sqrt(rho2) : 0.0;  // only near the shell
-  const double shell_overlap = rho + r - radius_;
-  if (rho > 0.0 && shell_overlap > 0.0) {
-    WallHit& h = hits[n++];
-    h.part = shell_part;
-    h.overlap = shell_overlap;
-    h.normal = {-c.x / rho, -c.y / rho, 0.0};
-    h.point = {radius_ * c.x / rho, radius_ * c.y / rho, c.z};
-    h.wall_velocity = velocity_at(h.point);
-    h.wall_spin = spin;
-  }
-  const double half = 0.5 * length_;
-  for (int side = 0; side < 2; ++side) {
-    const double sign = side == 0 ? -1.0 : 1.0;  // low end at z = -L/2, normal +z
-    const double overlap = r - (half - sign * c.z);
-    if (overlap > 0.0) {
-      WallHit& h = hits[n++];
-      h.part = side == 0 ? low_end_part : high_end_part;
-      h.overlap = overlap;
-      h.normal = {0.0, 0.0, -sign};
-      h.point = {c.x, c.y, sign * half};
-      h.wall_velocity = velocity_at(h.point);
-      h.wall_spin = spin;
-    }
-  }
   const double reach = radius_ - lifter_height_ - r;
-  if (!lifters_.empty() && (reach <= 0.0 || rho2 > reach * reach)) {
-    const Vec3 m = to_mill_frame(c);
-    for (size_t k = 0; k < lifters_.size() && n < max_wall_hits; ++k) {
-      double qx, qy;
-      const double d = polygon_distance(lifters_[k], m.x, m.y, qx, qy);
-      if (d >= r) continue;
-      WallHit& h = hits[n++];
-      h.part = lifter_first + static_cast<int>(k);
-      h.overlap = r - d;
-      double nx = m.x - qx, ny = m.y - qy;
-      const double len = std::sqrt(nx * nx + ny * ny);
-      if (len > 0.0) {
-        nx /= len;
-        ny /= len;
-      }
-      if (d < 0.0) {  // centre inside the bar: push out through the nearest face
-        nx = -nx;
-        ny = -ny;
-      }
-      h.normal = to_lab_frame({nx, ny, 0.0});
-      h.point = to_lab_frame({qx, qy, c.z});
-      h.wall_velocity = velocity_at(h.point);
-      h.wall_spin = spin;
+  if (lifters_.empty() || !(reach <= 0.0 || rho2 > reach * reach)) return 0;
+  const Vec3 spin{0.0, 0.0, angular_velocity_};
+  const Vec3 m = to_mill_frame(c);
+  int n = 0;
+  for (size_t k = 0; k < lifters_.size() && n < room; ++k) {
+    double qx, qy;
+    const double d = polygon_distance(lifters_[k], m.x, m.y, qx, qy);
+    if (d >= r) continue;
+    WallHit& h = hits[n++];
+    h.part = lifter_first + static_cast<int>(k);
+    h.overlap = r - d;
+    double nx = m.x - qx, ny = m.y - qy;
+    const double len = std::sqrt(nx * nx + ny * ny);
+    if (len > 0.0) {
+      const double inverse_len = 1.0 / len;
+      nx *= inverse_len;
+      ny *= inverse_len;
     }
+    if (d < 0.0) {  // centre inside the bar: push out through the nearest face
+      nx = -nx;
+      ny = -ny;
+    }
+    h.normal = to_lab_frame({nx, ny, 0.0});
+    h.point = to_lab_frame({qx, qy, c.z});
+    h.wall_velocity = cross(spin, h.point);
+    h.wall_spin = spin;
   }
   return n;
 }

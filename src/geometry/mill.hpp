@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include "core/case.hpp"
@@ -52,10 +53,58 @@ class Mill {
   void set_motion(double angle, double angular_velocity) {
     angle_ = angle;
     angular_velocity_ = angular_velocity;
+    cos_angle_ = std::cos(angle);  // once per step, not per frame change
+    sin_angle_ = std::sin(angle);
   }
 
   // Contacts of a sphere (lab frame) with every wall part; returns how many were written.
   int contacts(const Vec3& centre, double radius, WallHit* hits) const;
+
+  // The same a part at a time, for the wall stage's loop over its candidates (inline, so that
+  // a hit can stay in registers). Each returns 1 and fills `hit` if the sphere touches the
+  // part, 0 otherwise; lifter_contacts writes at most `room` hits and returns how many.
+  int shell_contact(const Vec3& c, double r, WallHit& hit) const {
+    const double rho2 = c.x * c.x + c.y * c.y, inner = radius_ - r;
+    if (!(rho2 > inner * inner)) return 0;  // only near the shell
+    const double rho = std::sqrt(rho2), overlap = rho + r - radius_;
+    if (!(overlap > 0.0)) return 0;
+    const double inverse_rho = 1.0 / rho, scale = radius_ * inverse_rho;
+    hit.part = shell_part;
+    hit.overlap = overlap;
+    hit.normal = {-c.x * inverse_rho, -c.y * inverse_rho, 0.0};
+    hit.point = {scale * c.x, scale * c.y, c.z};
+    hit.wall_spin = {0.0, 0.0, angular_velocity_};
+    hit.wall_velocity = cross(hit.wall_spin, hit.point);
+    return 1;
+  }
+  // side 0: the low end at z = -L/2 (normal +z); side 1: the high end at z = +L/2.
+  int end_contact(int side, const Vec3& c, double r, WallHit& hit) const {
+    const double sign = side == 0 ? -1.0 : 1.0, half = 0.5 * length_;
+    const double overlap = r - (half - sign * c.z);
+    if (!(overlap > 0.0)) return 0;
+    hit.part = side == 0 ? low_end_part : high_end_part;
+    hit.overlap = overlap;
+    hit.normal = {0.0, 0.0, -sign};
+    hit.point = {c.x, c.y, sign * half};
+    hit.wall_spin = {0.0, 0.0, angular_velocity_};
+    hit.wall_velocity = cross(hit.wall_spin, hit.point);
+    return 1;
+  }
+  int lifter_contacts(const Vec3& centre, double radius, WallHit* hits, int room) const;
+
+  // False when contacts() would find none: the sphere is away from the shell and the end
+  // plates and inside the lifter bars' inner radius. A test of a few operations that the
+  // wall stage asks first (most of its candidates touch nothing), the same tests as the
+  // parts' (lifter_contacts is compiled apart: where a compiler fuses the products
+  // differently the two may differ in the last bit of the radius squared, at a bar's inner
+  // radius, where no bar is touched).
+  bool may_touch(const Vec3& centre, double radius) const {
+    const double rho2 = centre.x * centre.x + centre.y * centre.y;
+    const double inner = radius_ - radius;
+    if (rho2 > inner * inner || radius - (0.5 * length_ - std::abs(centre.z)) > 0.0) return true;
+    const double reach = radius_ - lifter_height_ - radius;
+    return !lifters_.empty() && (reach <= 0.0 || rho2 > reach * reach);
+  }
 
   // Distance from a point (lab frame) to the nearest wall, positive inside the mill.
   double signed_distance(const Vec3& point) const;
@@ -76,6 +125,7 @@ class Mill {
  private:
   double radius_, length_, lifter_height_;
   double angle_ = 0.0, angular_velocity_ = 0.0;
+  double cos_angle_ = 1.0, sin_angle_ = 0.0;
   std::vector<Polygon> lifters_;
 
   double lifter_distance(const Vec3& mill_point) const;
