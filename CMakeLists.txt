@@ -91,6 +91,9 @@ target_link_libraries(millsim_coupling PUBLIC millsim_dem millsim_cfd)
 
 add_library(millsim_analysis src/analysis/charge_statistics.cpp src/analysis/fluid_statistics.cpp)
 target_link_libraries(millsim_analysis PUBLIC millsim_dem millsim_cfd)
+# The averagers bin sample points every step: for the host's instruction set (floor inlined),
+# without contracting products into fused ones (the same roundings as the baseline build).
+target_compile_options(millsim_analysis PRIVATE ${MILLSIM_ARCH_FLAGS} -ffp-contract=off)
 
 add_library(millsim_io src/io/output_files.cpp src/io/vtk_writer.cpp)
 target_link_libraries(millsim_io PUBLIC millsim_analysis nlohmann_json::nlohmann_json)

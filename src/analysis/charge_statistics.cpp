@@ -37,6 +37,8 @@ void ChargeAverager::accumulate(const Particles& p, std::size_t begin, std::size
                                 double* shell_volume, Vec3& com, double& total_mass) const {
   static const auto unit = unit_sample_points();
   const double inner_shell = radius_ - 2.0 * diameter_;
+  const double inner_shell2 = inner_shell * inner_shell, radius2 = radius_ * radius_;
+  const double inverse_cell = 1.0 / cell_size_;
   for (std::size_t i = begin; i < end; ++i) {
     const double r = p.radius[i];
     const double point_volume = 4.0 / 3.0 * M_PI * r * r * r / sample_point_count;
@@ -48,8 +50,8 @@ void ChargeAverager::accumulate(const Particles& p, std::size_t begin, std::size
     const bool near_band = clear <= 0.0 || c0.x * c0.x + c0.y * c0.y >= clear * clear;
     for (const Vec3& u : unit) {
       const Vec3 x = p.position[i] + r * u;
-      const int ix = static_cast<int>(std::floor((x.x + radius_) / cell_size_));
-      const int iy = static_cast<int>(std::floor((x.y + radius_) / cell_size_));
+      const int ix = static_cast<int>(std::floor((x.x + radius_) * inverse_cell));
+      const int iy = static_cast<int>(std::floor((x.y + radius_) * inverse_cell));
       if (ix >= 0 && iy >= 0 && ix < cells_ && iy < cells_) {
         const std::size_t c = static_cast<std::size_t>(iy) * cells_ + ix;
         volume[c] += point_volume;
@@ -57,8 +59,8 @@ void ChargeAverager::accumulate(const Particles& p, std::size_t begin, std::size
         momentum_y[c] += point_volume * v.y;
       }
       if (!near_band) continue;
-      const double rho = std::hypot(x.x, x.y);
-      if (rho >= inner_shell && rho < radius_) {
+      const double rho2 = x.x * x.x + x.y * x.y;  // the band by squares: no root per point
+      if (rho2 >= inner_shell2 && rho2 < radius2) {
         const double a = angle_from_bottom(x.x, x.y);  // (-pi, pi]
         int b = static_cast<int>(std::floor((a + M_PI) / (2.0 * M_PI) * shell_bin_count));
         b = std::clamp(b, 0, shell_bin_count - 1);
