@@ -112,6 +112,7 @@ void ChargeAverager::add_torque(const WallTorque& torque, double dt) {
   torque_sum_.shell += torque.shell * dt;
   torque_sum_.ends += torque.ends * dt;
   torque_sum_.lifters += torque.lifters * dt;
+  for (int k = 0; k < max_dem_liners; ++k) torque_sum_.liners[k] += torque.liners[k] * dt;
   torque_time_ += dt;
 }
 
@@ -152,8 +153,10 @@ Vec3 ChargeAverager::centre_of_mass() const {
 
 WallTorque ChargeAverager::mean_torque() const {
   if (torque_time_ <= 0.0) return {};
-  return {torque_sum_.shell / torque_time_, torque_sum_.ends / torque_time_,
-          torque_sum_.lifters / torque_time_};
+  WallTorque mean{torque_sum_.shell / torque_time_, torque_sum_.ends / torque_time_,
+                  torque_sum_.lifters / torque_time_};
+  for (int k = 0; k < max_dem_liners; ++k) mean.liners[k] = torque_sum_.liners[k] / torque_time_;
+  return mean;
 }
 
 void ChargeAverager::save(std::ostream& out) const {

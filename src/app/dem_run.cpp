@@ -99,7 +99,8 @@ struct RunState {
                  config.particles.diameter) {}
 };
 
-DemSolver make_solver(const Case& c, Particles particles) {
+// The case's solver; `liners` are its [[mill.liner]] meshes, as load_liners placed them.
+DemSolver make_solver(const Case& c, Particles particles, std::vector<Liner> liners) {
   DemSettings s;
   s.time_step = c.time.dem_step;
   s.gravity = {0.0, -standard_gravity, 0.0};
@@ -113,6 +114,7 @@ DemSolver make_solver(const Case& c, Particles particles) {
   s.sort_every = c.neighbour.sort_every;
   s.max_overlap_fraction = c.contact.max_overlap_fraction;
   DemSolver solver(s, std::move(particles), Mill(c.mill));
+  solver.set_liners(std::move(liners));
   const TurningSchedule turning = turning_schedule(c);
   solver.set_mill_schedule(turning.start, turning.angular_velocity);
   return solver;
@@ -200,6 +202,15 @@ void write_summary(const RunState& r, const ChargeSummary& s, double wall_time) 
   j["torque_by_part_Nm"] = {{"shell", -s.torque_by_part.shell},
                             {"end_plates", -s.torque_by_part.ends},
                             {"lifters", -s.torque_by_part.lifters}};
+  // Each liner by its part name (apart: a liner may be called "lifters").
+  nlohmann::json liner_torque = nlohmann::json::object(), liner_power = nlohmann::json::object();
+  const std::vector<Liner>& liners = r.solver.liners();
+  for (std::size_t k = 0; k < liners.size(); ++k) {
+    liner_torque[liners[k].part()] = -s.torque_by_part.liners[k];
+    liner_power[liners[k].part()] = -s.torque_by_part.liners[k] * c.mill.angular_velocity;
+  }
+  j["torque_by_liner_Nm"] = liner_torque;
+  j["power_by_liner_W"] = liner_power;
   j["bulk_solid_fraction"] = optional_json(s.bulk_solid_fraction);
   j["shoulder_angle_deg"] = optional_json(s.shoulder_angle_deg);
   j["toe_angle_deg"] = optional_json(s.toe_angle_deg);
@@ -222,7 +233,10 @@ void write_summary(const RunState& r, const ChargeSummary& s, double wall_time) 
   j["definitions"] = {
       {"torque_Nm",
        "time-averaged torque the drive supplies: minus the torque of the charge "
-       "on the mill (shell, end plates, lifters) about +z"},
+       "on the mill (shell, end plates, lifters, liners) about +z"},
+      {"torque_by_liner_Nm",
+       "the share of torque_Nm of each [[mill.liner]], by its part name (power_by_liner_W: "
+       "times mill_speed_rad_s)"},
       {"power_W", "torque_Nm times mill_speed_rad_s"},
       {"angles", "degrees at the mill axis from the downward vertical, positive towards +x"},
       {"mill_loading",
@@ -422,19 +436,19 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
   try {
     std::vector<Liner> liners;
     const Case c = validate_case(case_path, overrides, nullptr, &liners);
+    std::string walls;
+    for (const Liner& l : liners)
+      walls += ", liner " + l.part() + " of " + std::to_string(l.mesh().facet_count()) + " facets";
     if (!model_has_particles(c.model)) {
-      std::string walls;
-      for (const Liner& l : liners)
-        walls +=
-            ", liner " + l.part() + " of " + std::to_string(l.mesh().facet_count()) + " facets";
       std::printf("%s: ok (model %s, fluid cells of %.4g m, %s, %s frame%s)\n", case_path.c_str(),
                   c.model.c_str(), c.fluid.cell_size, c.fluid.turbulence.c_str(),
                   c.fluid.frame.c_str(), walls.c_str());
       return 0;
     }
-    std::printf("%s: ok (model %s, %lld particles, dt %.3g s = %.2f Rayleigh times, %.0f steps)\n",
-                case_path.c_str(), c.model.c_str(), c.particles.count, c.time.dem_step,
-                c.time.dem_step / c.time.rayleigh_time, c.time.end / c.time.dem_step);
+    std::printf(
+        "%s: ok (model %s, %lld particles, dt %.3g s = %.2f Rayleigh times, %.0f steps%s)\n",
+        case_path.c_str(), c.model.c_str(), c.particles.count, c.time.dem_step,
+        c.time.dem_step / c.time.rayleigh_time, c.time.end / c.time.dem_step, walls.c_str());
     return 0;
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "millsim: error: %s\n", e.what());
@@ -447,8 +461,9 @@ int run_case(const RunOptions& o) {
   // removed: bad input leaves an earlier run in --out untouched, with or without --force.
   Case c;
   Particles particles;
+  std::vector<Liner> liners;
   try {
-    c = validate_case(o.case_path, o.overrides, &particles);
+    c = validate_case(o.case_path, o.overrides, &particles, &liners);
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "millsim: error: %s\n", e.what());
     return 2;
@@ -481,7 +496,8 @@ int run_case(const RunOptions& o) {
   for (const char* sub : {"fields", "profiles", "spectra", "vtk", "plots", "checkpoint"})
     fs::create_directories(dir / sub);
   write_text_atomic((dir / "case.toml").string(), c.resolved_toml);
-  auto state = std::make_unique<RunState>(c, dir, make_solver(c, std::move(particles)));
+  auto state =
+      std::make_unique<RunState>(c, dir, make_solver(c, std::move(particles), std::move(liners)));
   if (model_is_coupled(c.model)) state->fluid = std::make_unique<CoupledFluid>(c, state->solver);
   write_summary(*state, summarise(state->averager, c.mill.angular_velocity), 0.0);
   if (!o.quiet)
@@ -498,9 +514,10 @@ int resume_case(const std::string& out_dir, int threads, std::optional<double> s
                 bool quiet) {
   const fs::path dir(out_dir);
   Case c;
+  std::vector<Liner> liners;
   try {
     c = load_case((dir / "case.toml").string());
-    load_liners(c, (dir / "case.toml").string());  // the meshes must still read
+    liners = load_liners(c, (dir / "case.toml").string());  // the meshes must still read
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "millsim: error: %s\n", e.what());
     return 2;
@@ -509,7 +526,7 @@ int resume_case(const std::string& out_dir, int threads, std::optional<double> s
   set_threads(threads);
   if (!model_has_particles(c.model)) return resume_fluid_case(c, dir, stop_at, quiet);
   // The solver is rebuilt around an empty charge; the checkpoint fills in the state.
-  auto state = std::make_unique<RunState>(c, dir, make_solver(c, Particles{}));
+  auto state = std::make_unique<RunState>(c, dir, make_solver(c, Particles{}, std::move(liners)));
   if (model_is_coupled(c.model)) state->fluid = std::make_unique<CoupledFluid>(c, state->solver);
   try {
     load_checkpoint(*state);

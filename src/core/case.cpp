@@ -300,10 +300,14 @@ void read_liners(const CaseFile& f, Case& c) {
       if (other.part == l.part) f.fail(key + "part", "a part name no other liner has");
     c.mill.liners.push_back(l);
   }
-  if (count > 0 && c.model != "vof")
+  if (count > 0 && model_is_coupled(c.model))
     f.fail("model",
-           "\"vof\" with [[mill.liner]]: the DEM's wall stage does not take liners yet, so "
-           "dem, one_way and two_way refuse them (docs/geometry.md)");
+           "\"vof\" or \"dem\" with [[mill.liner]]: the coupled models' fluid would need the "
+           "mill frame for the particles, so one_way and two_way refuse them (docs/geometry.md)");
+  if (count > max_dem_liners && model_has_particles(c.model))
+    f.fail("mill.liner[" + std::to_string(max_dem_liners) + "].file",
+           "at most " + std::to_string(max_dem_liners) +
+               " [[mill.liner]] tables for model = \"dem\" (each liner's torque is summed apart)");
 }
 
 Case build_case(const CaseFile& f) {

@@ -12,6 +12,10 @@ namespace millsim {
 // Facets of one patch meet at less than this angle (docs/geometry.md, section 3).
 inline constexpr double default_crease_angle_deg = 15.0;
 
+// The most [[mill.liner]] tables a model with particles takes: the DEM's wall stage sums each
+// liner's reaction torque in a fixed block of classes (dem/wall_forces.hpp).
+inline constexpr int max_dem_liners = 8;
+
 struct LinerSpec {
   std::string file;           // relative to base_dir unless absolute (the Case's: absolute)
   std::string units;          // "m" | "mm"

@@ -63,6 +63,15 @@ void DemSolver::set_mill_schedule(double start_time, double angular_velocity) {
   set_mill_motion();
 }
 
+void DemSolver::set_liners(std::vector<Liner> liners) {
+  if (!liners.empty() && !mill_)
+    throw std::invalid_argument("DemSolver: liners need a mill (they turn with it)");
+  if (liners.size() > static_cast<std::size_t>(max_dem_liners))
+    throw std::invalid_argument("DemSolver: at most " + std::to_string(max_dem_liners) + " liners");
+  liners_ = MillLiners(std::move(liners));
+  forces_ready_ = false;
+}
+
 void DemSolver::set_fluid_forces(const std::vector<Vec3> &forces) {
   Vec3Array &f = particles_.fluid_force;
   f.resize(forces.size());
@@ -282,7 +291,7 @@ void DemSolver::refresh_neighbours(bool rebuild) {
                       neighbours_.builds % static_cast<std::uint64_t>(settings_.sort_every) == 0;
     if (sort) particles_.permute(neighbours_.spatial_order(particles_));
     neighbours_.build(particles_);
-    walls_.rebuild(particles_, mill(), planes_, 0.5 * settings_.skin);
+    walls_.rebuild(particles_, mill(), liners_, planes_, 0.5 * settings_.skin);
   }
   if (rebuild || pairs_.threads() != threads) pairs_.partition(neighbours_, threads);
 }
@@ -332,10 +341,12 @@ void DemSolver::pair_forces() {
 void DemSolver::wall_forces() {
   const WallOutcome out =
       wall_stage_.run(settings_.wall_law, settings_.time_step, uniform_material_, particles_,
-                      walls_, mill(), planes_, record_impacts_, thread_spectrum_);
+                      walls_, mill(), liners_, planes_, record_impacts_, thread_spectrum_);
   wall_torque_.shell = out.torque[torque_shell];
   wall_torque_.ends = out.torque[torque_ends];
   wall_torque_.lifters = out.torque[torque_lifters];
+  for (int k = 0; k < max_dem_liners; ++k)
+    wall_torque_.liners[k] = out.torque[torque_liner_first + k];
   wall_force_ = out.force;
   const double worst_overlap = out.worst_overlap;
   if (worst_overlap > settings_.max_overlap_fraction) {
@@ -353,7 +364,8 @@ void DemSolver::kick_and_check() {
   Particles &p = particles_;
   const std::size_t n = p.size();
   // Guards: outside the shell or the end plates by more than a radius means lost through a
-  // wall (a centre inside a lifter bar is caught earlier by the overlap guard).
+  // wall (a centre entering a lifter bar or a liner's steel is caught earlier by the overlap
+  // guard, on its way in: a mesh sees a centre only up to a radius deep, Liner::contacts).
   const double shell = mill_ ? mill_->radius() : 1e300,
                half = mill_ ? 0.5 * mill_->length() : 1e300;
   const MotionView m = motion_view(p, neighbours_);

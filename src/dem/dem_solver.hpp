@@ -47,10 +47,16 @@ struct DemSettings {
   double max_overlap_fraction = 0.1;  // guard, of the smaller radius
 };
 
-// Torque about +z that the charge exerts on the mill during the last step (N m).
+// Torque about +z that the charge exerts on the mill during the last step (N m): the
+// analytic parts by class, each liner apart (in the order of DemSolver::set_liners).
 struct WallTorque {
   double shell = 0.0, ends = 0.0, lifters = 0.0;
-  double total() const { return shell + ends + lifters; }
+  std::array<double, max_dem_liners> liners{};
+  double total() const {
+    double sum = shell + ends + lifters;
+    for (const double liner : liners) sum += liner;
+    return sum;
+  }
 };
 
 class DemSolver {
@@ -60,6 +66,11 @@ class DemSolver {
 
   // The mill turns at `angular_velocity` from `start_time` on (angle 0 before).
   void set_mill_schedule(double start_time, double angular_velocity);
+  // STL liners in the mill frame, turning with the mill: wall parts after the bars, each
+  // with its own torque (WallTorque::liners). Needs a mill; at most max_dem_liners. Before
+  // the first step or load().
+  void set_liners(std::vector<Liner> liners);
+  const std::vector<Liner>& liners() const { return liners_.meshes; }
 
   void step();
 
@@ -109,6 +120,7 @@ class DemSolver {
   Particles particles_;
   std::optional<Mill> mill_;
   std::vector<PlaneWall> planes_;
+  MillLiners liners_;
   NeighbourList neighbours_;
   WallContacts walls_;
   PairStage pairs_;

@@ -3,10 +3,23 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <utility>
 
 namespace millsim {
 
-void WallContacts::rebuild(const Particles& p, const Mill* mill,
+MillLiners::MillLiners(std::vector<Liner> liners) : meshes(std::move(liners)) {
+  const double everywhere = std::numeric_limits<double>::infinity();  // no slab: the whole mesh
+  for (const Liner& l : meshes) {
+    const TriangleMesh& m = l.mesh();
+    for (int f = 0; f < m.facet_count(); ++f) {
+      const auto& v = m.facet(f);
+      const Triangle t{m.vertex(v[0]), m.vertex(v[1]), m.vertex(v[2])};
+      inner_radius = std::min(inner_radius, axis_distance_in_slab(t, everywhere));
+    }
+  }
+}
+
+void WallContacts::rebuild(const Particles& p, const Mill* mill, const MillLiners& liners,
                            const std::vector<PlaneWall>& planes, double margin) {
   const std::size_t n = p.size();
   const double *x = p.position.x.data(), *y = p.position.y.data(), *z = p.position.z.data();
@@ -18,6 +31,7 @@ void WallContacts::rebuild(const Particles& p, const Mill* mill,
       const double rho2 = x[i] * x[i] + y[i] * y[i];
       const double inner = mill->radius() - mill->lifter_height() - reach;
       near = inner <= 0.0 || rho2 > inner * inner || std::abs(z[i]) > 0.5 * mill->length() - reach;
+      near = near || liners.may_touch(rho2, reach);
     }
     for (const PlaneWall& w : planes)
       near = near || (x[i] - w.point.x) * w.normal.x + (y[i] - w.point.y) * w.normal.y +

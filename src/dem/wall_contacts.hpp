@@ -4,19 +4,39 @@
 //
 // A ball moves less than half the skin between rebuilds, so a ball can touch a wall before
 // the next rebuild only if it is within its radius plus half the skin (the `margin`) of that
-// wall now. The bars
+// wall now. The bars and the liners
 // turn with the mill, so the test for them is the annulus they sweep (radius above the bars'
-// inner radius), which does not depend on the angle.
+// or the liners' inner radius, MillLiners), which does not depend on the angle.
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "core/vec3.hpp"
 #include "dem/particles.hpp"
+#include "geometry/liner.hpp"
 #include "geometry/mill.hpp"
 
 namespace millsim {
+
+// The mill's STL liners (geometry/liner.hpp) and the smallest distance of their facets from
+// the axis, found once: a ball whose centre is nearer the axis than that less its reach
+// touches none of them at any angle of the mill.
+struct MillLiners {
+  std::vector<Liner> meshes;
+  double inner_radius = std::numeric_limits<double>::infinity();
+
+  MillLiners() = default;
+  explicit MillLiners(std::vector<Liner> liners);
+  bool empty() const { return meshes.empty(); }
+  // False when a sphere whose centre is at squared distance rho2 from the axis cannot reach
+  // a liner within `reach`.
+  bool may_touch(double rho2, double reach) const {
+    const double inner = inner_radius - reach;
+    return !meshes.empty() && (inner <= 0.0 || rho2 > inner * inner);
+  }
+};
 
 class WallContacts {
  public:
@@ -29,8 +49,8 @@ class WallContacts {
 
   // Selects the candidates for the current positions and carries the history of those that
   // stay candidates (a ball that leaves the list had no wall contact within its reach).
-  void rebuild(const Particles& p, const Mill* mill, const std::vector<PlaneWall>& planes,
-               double margin);
+  void rebuild(const Particles& p, const Mill* mill, const MillLiners& liners,
+               const std::vector<PlaneWall>& planes, double margin);
 
   std::size_t size() const { return ball.size(); }
 };

@@ -24,11 +24,13 @@ struct View {
   double *fx, *fy, *fz, *tx, *ty, *tz;
 };
 
-// The class whose reaction torque a part's contacts add to.
-int torque_class(int part, int plane_first) {
+// The class whose reaction torque a part's contacts add to: parts are numbered shell, ends,
+// bars from lifter_first, liners from liner_first, planes from plane_first.
+int torque_class(int part, int liner_first, int plane_first) {
   if (part == shell_part) return torque_shell;
   if (part < lifter_first) return torque_ends;
-  return part < plane_first ? torque_lifters : torque_untracked;
+  if (part < liner_first) return torque_lifters;
+  return part < plane_first ? torque_liner_first + (part - liner_first) : torque_untracked;
 }
 
 // Room for one candidate's WallHits, left uninitialised (a WallHit's vectors would otherwise
@@ -40,10 +42,21 @@ union HitBuffer {
 
 // Pass 1: the hits of candidates [c_begin, c_end) with every wall part, matched to their
 // history slots, into `hits`. The only pass that knows the walls.
+//
+// A candidate keeps at most max_wall_hits hits: the parts are asked in order (shell, ends,
+// bars, liners, planes), each given the room the earlier ones left; a liner with more
+// contacts than its room keeps the deepest (Liner::contacts), and the rest of that step's
+// contacts are dropped. Slots are matched by part: the k-th hit of a part continues the
+// part's k-th held slot (in slot order). A liner can have several contacts with one ball (a
+// concave corner of one mesh); their springs are carried in the order Liner::contacts lists
+// them, not by point (match_contact_history would need last step's points, which the slots
+// do not keep).
 void find_hits(const View& v, WallContacts& walls, std::size_t c_begin, std::size_t c_end,
-               const Mill* mill, const std::vector<PlaneWall>& planes, WallHitList& hits) {
+               const Mill* mill, const MillLiners& liners, const std::vector<PlaneWall>& planes,
+               WallHitList& hits) {
   constexpr int slots = WallContacts::slots;
-  const int plane_first = lifter_first + (mill ? mill->lifter_count() : 0);
+  const int liner_first = lifter_first + (mill ? mill->lifter_count() : 0);
+  const int plane_first = liner_first + static_cast<int>(mill ? liners.meshes.size() : 0);
   hits.count = 0;
   // Most candidates touch nothing: a cheap test first frees their slots and keeps the others.
   std::uint32_t near[wall_block];
@@ -52,7 +65,8 @@ void find_hits(const View& v, WallContacts& walls, std::size_t c_begin, std::siz
   for (std::size_t c = c_begin; c < c_end; ++c) {
     const std::uint32_t i = walls.ball[c];
     const bool may_touch =
-        !planes.empty() || (mill && mill->may_touch({v.x[i], v.y[i], v.z[i]}, v.radius[i]));
+        !planes.empty() || (mill && mill->may_touch({v.x[i], v.y[i], v.z[i]}, v.radius[i])) ||
+        (mill && liners.may_touch(v.x[i] * v.x[i] + v.y[i] * v.y[i], v.radius[i]));
     near[near_count] = static_cast<std::uint32_t>(c);
     near_count += may_touch ? 1 : 0;
     int* freed = may_touch ? ignored : &walls.part[c * slots];
@@ -69,10 +83,10 @@ void find_hits(const View& v, WallContacts& walls, std::size_t c_begin, std::siz
     unsigned held = 0;  // bit s: slot s is held by a current hit
     const auto add = [&](const WallHit& hit) {
       int s = -1;
-      for (int t = 0; t < slots; ++t)
-        if (part[t] == hit.part) s = t;
+      for (int t = slots - 1; t >= 0; --t)
+        if (part[t] == hit.part && !((held >> t) & 1u)) s = t;
       if (s >= 0) held |= 1u << s;
-      hits.append(i, s, torque_class(hit.part, plane_first), hit);
+      hits.append(i, s, torque_class(hit.part, liner_first, plane_first), hit);
     };
     WallHit hit;
     if (mill) {
@@ -84,6 +98,14 @@ void find_hits(const View& v, WallContacts& walls, std::size_t c_begin, std::siz
         const int n = mill->lifter_contacts(centre, r, bars.hit,
                                             max_wall_hits - static_cast<int>(hits.count - first));
         for (int h = 0; h < n; ++h) add(bars.hit[h]);
+      }
+      for (std::size_t l = 0; l < liners.meshes.size(); ++l) {
+        const int room = max_wall_hits - static_cast<int>(hits.count - first);
+        if (room == 0) break;
+        HitBuffer found;
+        const int n = liners.meshes[l].contacts(centre, r, mill->angle(), mill->angular_velocity(),
+                                                liner_first + static_cast<int>(l), found.hit, room);
+        for (int h = 0; h < n; ++h) add(found.hit[h]);
       }
     }
     for (std::size_t w = 0; w < planes.size() && hits.count - first < max_wall_hits; ++w)
@@ -188,13 +210,13 @@ namespace {
 // Passes 1-3 over the blocks of candidates this thread is given.
 template <bool Uniform, bool Rolling>
 void blocks_forces(const LawLanes<V>& law, const View& v, WallContacts& walls, const Mill* mill,
-                   const std::vector<PlaneWall>& planes, bool record, CollisionSpectrum& spectrum,
-                   WallHitList& hits, std::size_t block,
+                   const MillLiners& liners, const std::vector<PlaneWall>& planes, bool record,
+                   CollisionSpectrum& spectrum, WallHitList& hits, std::size_t block,
                    std::array<double, wall_torque_classes>& torque, Vec3& force,
                    double& worst_overlap) {
   const std::size_t c_begin = block * wall_block,
                     c_end = std::min(walls.size(), (block + 1) * wall_block);
-  find_hits(v, walls, c_begin, c_end, mill, planes, hits);
+  find_hits(v, walls, c_begin, c_end, mill, liners, planes, hits);
   torque.fill(0.0);
   force = Vec3{};
   if (hits.count == 0) return;
@@ -249,7 +271,7 @@ void blocks_forces(const LawLanes<V>& law, const View& v, WallContacts& walls, c
 }  // namespace
 
 WallOutcome WallStage::run(const ContactLaw& law, double dt, bool uniform, Particles& p,
-                           WallContacts& walls, const Mill* mill,
+                           WallContacts& walls, const Mill* mill, const MillLiners& liners,
                            const std::vector<PlaneWall>& planes, bool record,
                            std::vector<CollisionSpectrum>& spectra) {
   const View v{p.position.x.data(),
@@ -283,7 +305,7 @@ WallOutcome WallStage::run(const ContactLaw& law, double dt, bool uniform, Parti
     const int t = omp_get_thread_num();
 #pragma omp for schedule(static)
     for (std::size_t block = 0; block < blocks; ++block)
-      forces(lanes, v, walls, mill, planes, record, spectra[t], hits_[t], block,
+      forces(lanes, v, walls, mill, liners, planes, record, spectra[t], hits_[t], block,
              sums_[block].torque, sums_[block].force, worst_overlap);
   }
   WallOutcome out;

@@ -14,11 +14,10 @@
 //
 // Only pass 1 knows the walls. An entry of the hit list is a WallHit (geometry/mill.hpp: part,
 // overlap, normal, point, the wall's velocity and spin there) plus the ball, its history slot
-// and the torque class of the part. Anything that answers WallHits can append to the same
-// list, the analytic mill and the planes now, STL liners (issue 15, geometry/liner.hpp, a part
-// number and name of their own) later: in pass 1 a liner's hits are added like the bars'
-// (matched to slots by part, appended with their part's torque class), and passes 2 and 3
-// do not change.
+// and the torque class of the part. Everything that answers WallHits appends to the same list:
+// the analytic mill, the STL liners (geometry/liner.hpp, asked in the mill frame at the mill's
+// angle: they turn with it) and the planes. Parts are numbered shell, ends, bars, then one
+// part per liner, then the planes; each liner's reaction torque has a class of its own.
 #pragma once
 
 #include <array>
@@ -30,19 +29,22 @@
 #include "dem/contact_kernels.hpp"
 #include "dem/particles.hpp"
 #include "dem/wall_contacts.hpp"
+#include "geometry/liner.hpp"
 #include "geometry/mill.hpp"
 
 namespace millsim {
 
-// Classes of wall parts whose reaction torque is summed apart (WallTorque); planes are not
-// part of the mill, their torque is not kept (their force is).
+// Classes of wall parts whose reaction torque is summed apart (WallTorque): liner k has class
+// torque_liner_first + k. Planes are not part of the mill, their torque is not kept (their
+// force is).
 enum WallTorqueClass : int {
   torque_shell = 0,
   torque_ends = 1,
   torque_lifters = 2,
   torque_untracked = 3,
-  wall_torque_classes = 4
+  torque_liner_first = 4
 };
+inline constexpr int wall_torque_classes = torque_liner_first + max_dem_liners;
 
 // Candidates per block of the torque and force sums: partial sums of fixed blocks, added in
 // block order, give the same total for any thread count.
@@ -58,7 +60,7 @@ struct WallHitList {
   // Input of the law.
   std::int64_t ball[capacity];                      // particle slot
   std::int64_t slot[capacity];                      // index into WallContacts::part and ::history
-  std::int32_t part[capacity];                      // wall part (lifters, planes numbered on)
+  std::int32_t part[capacity];                      // wall part (lifters, liners, planes on)
   std::int32_t torque[capacity];                    // WallTorqueClass of the part
   std::uint8_t fresh[capacity];                     // a contact that begins now
   double overlap[capacity];                         // m
@@ -107,10 +109,11 @@ class WallStage {
 
   // Adds the wall contacts' forces and torques to p.force and p.torque, updates the
   // candidates' slots and springs, and records new contacts in `spectra` (one per thread)
-  // when `record`. `uniform`: all balls have radius p.radius[0] and mass p.mass[0].
+  // when `record`. `uniform`: all balls have radius p.radius[0] and mass p.mass[0]. Liners
+  // need the mill (its angle and speed).
   WallOutcome run(const ContactLaw& law, double dt, bool uniform, Particles& p, WallContacts& walls,
-                  const Mill* mill, const std::vector<PlaneWall>& planes, bool record,
-                  std::vector<CollisionSpectrum>& spectra);
+                  const Mill* mill, const MillLiners& liners, const std::vector<PlaneWall>& planes,
+                  bool record, std::vector<CollisionSpectrum>& spectra);
 
  private:
   struct BlockSums {  // one block's reaction torques and force

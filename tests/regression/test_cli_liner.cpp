@@ -100,6 +100,50 @@ TEST(CliLiner, StlBarsRunLikeTheAnalyticBarsResumeAndRefuseAChangedMesh) {
   EXPECT_EQ(sa["power_W"], sb["power_W"]);
 }
 
+// The pure DEM with the quick liner case's bars (cases/quick/dem_liner.toml), shortened: 500
+// balls, 0.1 s settling and 0.1 s turning. `check` names the liner; the run reports the
+// liner's torque by its part name, and the drive torque is the sum of every part's (relative
+// 1e-12: the same sum in another order); a stop and resume changes no bit.
+TEST(CliLiner, DemRunsTheQuickLinerCaseAndResumes) {
+  const std::string case_file = source + "/cases/quick/dem_liner.toml";
+  const Result checked = run("check " + case_file);
+  ASSERT_EQ(checked.code, 0) << checked.output;
+  EXPECT_NE(checked.output.find("ok (model dem"), std::string::npos) << checked.output;
+  EXPECT_NE(checked.output.find("liner lifters of 96 facets"), std::string::npos) << checked.output;
+  const std::string dem_run =
+      " --quiet --threads 2 --set particles.count=500 --set time.settle=0.1 --set time.end=0.2 "
+      "--set average.start=0.12 --set output.every=0.1 --set output.checkpoint_every=0.05 "
+      "--set output.vtk=false --set output.plots=false";
+  Scratch s;
+  const fs::path a = s / "a", b = s / "b";
+  const Result r = run("run " + case_file + dem_run + " --out " + a.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto sa = summary(a);
+  EXPECT_EQ(sa["status"], "complete");
+  ASSERT_TRUE(sa["torque_by_liner_Nm"].contains("lifters")) << sa.dump(2);
+  const double liner_torque = sa["torque_by_liner_Nm"]["lifters"];
+  const double parts = static_cast<double>(sa["torque_by_part_Nm"]["shell"]) +
+                       static_cast<double>(sa["torque_by_part_Nm"]["end_plates"]) +
+                       static_cast<double>(sa["torque_by_part_Nm"]["lifters"]) + liner_torque;
+  const double drive = sa["torque_Nm"];
+  std::printf("[ measured ] drive torque %.6g N m, of which the STL liner %.6g N m\n", drive,
+              liner_torque);
+  EXPECT_NE(liner_torque, 0.0) << "the balls must have met the bars";
+  EXPECT_EQ(sa["torque_by_part_Nm"]["lifters"], 0.0) << "no analytic bars in this case";
+  EXPECT_NEAR(parts, drive, 1e-12 * std::abs(drive)) << "reference: the sum of the parts";
+  EXPECT_NEAR(static_cast<double>(sa["power_by_liner_W"]["lifters"]),
+              liner_torque * static_cast<double>(sa["mill_speed_rad_s"]), 1e-12 * std::abs(drive));
+
+  const Result stopped =
+      run("run " + case_file + dem_run + " --out " + b.string() + " --stop-at 0.15");
+  ASSERT_EQ(stopped.code, 0) << stopped.output;
+  const Result resumed = run("resume " + b.string() + " --threads 2 --quiet");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  const auto sb = summary(b);
+  EXPECT_EQ(sa["state_digest"], sb["state_digest"]) << "resumed run differs from uninterrupted";
+  EXPECT_EQ(sa["torque_by_liner_Nm"], sb["torque_by_liner_Nm"]);
+}
+
 // One bad input: the case file's text (with the liner table), the meshes to write next to it,
 // and what the one-line message must contain.
 struct BadLiner {
@@ -131,9 +175,7 @@ TEST(CliLiner, BadLinersAreOneLineAndWriteNothing) {
       {"units", liner("liners/l.stl", "m"), good_stl, "implausible units", ""},
       {"unit name", liner("liners/l.stl", "cm"), good_stl,
        "mill.liner[0].units = \"cm\": expected one of \"m\", \"mm\"", ""},
-      {"dem", table, good_stl, "the DEM's wall stage does not take liners yet", "--set model=dem"},
-      {"two_way", table, good_stl, "the DEM's wall stage does not take liners yet",
-       "--set model=two_way"},
+      {"two_way", table, good_stl, "so one_way and two_way refuse them", "--set model=two_way"},
       {"lab", table, good_stl, "fluid.frame = \"lab\": expected mill or auto with [[mill.liner]]",
        "--set fluid.frame=lab"},
       {"set", table, good_stl, "cannot be changed with --set", "--set mill.liner[0].units=m"},

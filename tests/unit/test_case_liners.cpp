@@ -130,10 +130,9 @@ TEST(CaseLiners, BadTablesAreOneLineErrors) {
 }
 
 TEST(CaseLiners, ModelsWithoutLinerSupportRefuseThem) {
-  for (const char* model : {"dem", "one_way", "two_way"})
+  for (const char* model : {"one_way", "two_way"})
     expect_error(error_of(vof_case, {std::string("model=") + model}),
-                 std::string("model = \"") + model + "\"",
-                 "the DEM's wall stage does not take liners yet");
+                 std::string("model = \"") + model + "\"", "so one_way and two_way refuse them");
   expect_error(error_of(vof_case, {"fluid.frame=lab"}), "fluid.frame = \"lab\"",
                "mill or auto with [[mill.liner]]");
 }
