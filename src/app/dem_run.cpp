@@ -29,7 +29,10 @@ namespace millsim {
 
 namespace {
 
-constexpr std::uint64_t checkpoint_magic = 0x31504b434c4c494dull;  // "MILLCKP1"
+// "MILLCKP2": the format since the liners' torques (2026-12-18); "MILLCKP1" was every earlier
+// layout, which this version cannot read.
+constexpr std::uint64_t checkpoint_magic = 0x32504b434c4c494dull;
+constexpr std::uint64_t older_checkpoint_magic = 0x31504b434c4c494dull;
 
 // When things happen, in DEM step counts (exact and identical after a restart).
 struct Schedule {
@@ -141,7 +144,12 @@ void load_checkpoint(RunState& r) {
   const fs::path path = r.dir / "checkpoint" / "state.bin";
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path.string() + ": no checkpoint to resume from");
-  if (read_value<std::uint64_t>(in) != checkpoint_magic)
+  const auto magic = read_value<std::uint64_t>(in);
+  if (magic == older_checkpoint_magic)
+    throw std::runtime_error(path.string() +
+                             ": written by an older millsim (checkpoint format 1; this version "
+                             "reads format 2): run the case again from the start");
+  if (magic != checkpoint_magic)
     throw std::runtime_error(path.string() + ": not a millsim checkpoint");
   if (read_value<std::uint64_t>(in) != case_hash(r.config))
     throw std::runtime_error(path.string() + ": the checkpoint belongs to another case than " +
