@@ -381,7 +381,7 @@ class DemLoop final : public TimeLoopModel {
     const double rate = r_.steps_this_segment / std::max(w, 1e-9);
     char rates[64];
     std::snprintf(rates, sizeof rates, "%.2f M particle-steps/s",
-                  rate * r_.solver.particles().size() / 1e6);
+                  rate * r_.solver.particle_count() / 1e6);
     return {sched.end_step * sched.dt, static_cast<double>(step) / sched.end_step,
             (sched.end_step - step) / std::max(rate, 1e-9), rates};
   }

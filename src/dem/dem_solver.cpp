@@ -68,6 +68,7 @@ void DemSolver::set_liners(std::vector<Liner> liners) {
     throw std::invalid_argument("DemSolver: liners need a mill (they turn with it)");
   if (liners.size() > static_cast<std::size_t>(max_dem_liners))
     throw std::invalid_argument("DemSolver: at most " + std::to_string(max_dem_liners) + " liners");
+  finish_kick();  // the forces are recomputed with the liners
   liners_ = MillLiners(std::move(liners));
   forces_ready_ = false;
 }
@@ -92,9 +93,9 @@ void DemSolver::step() {
     reset_forces();
     contact_forces();
   }
-  // Stage 1: half kick and drift (velocity Verlet); the forces start again from gravity and
-  // the fluid's force. Note whether anything moved more than half the skin since the
-  // neighbour list was built.
+  // Stage 1: the last step's deferred half kick and its guards, this step's half kick and drift
+  // (velocity Verlet); the forces start again from gravity and the fluid's force. Note whether
+  // anything moved more than half the skin since the neighbour list was built.
   bool moved_far;
   {
     ScopedStage timing(timers_, stage_integrate_);
@@ -113,11 +114,9 @@ void DemSolver::step() {
   // Stage 4: contact forces at the new positions (velocities at the half step).
   contact_forces();
 
-  // Stage 5: second half kick, and the guards.
-  {
-    ScopedStage timing(timers_, stage_integrate_);
-    kick_and_check();
-  }
+  // Stage 5: the second half kick, deferred into the next step's first stage (or applied when
+  // the state is read); the guards run with it.
+  kick_pending_ = true;
 }
 
 namespace {
@@ -165,30 +164,62 @@ std::pair<std::size_t, std::size_t> thread_range(std::size_t n) {
   return {n * t / threads, n * (t + 1) / threads};
 }
 
-// Half kick, drift, forces back to gravity (and the fluid's force); returns 1 if a particle
-// moved more than half the skin since the list was built.
-template <bool Fluid, bool Uniform>
+// The outcome bits of a pass over the particles.
+constexpr int moved_far_bit = 1;  // moved more than half the skin since the list was built
+constexpr int bad_bit = 2;        // non-finite, or outside the shell or the end plates
+
+// Where a particle must stay: within the shell and the end plates, each plus a radius.
+struct Bounds {
+  double shell, half_length;
+};
+
+Bounds mill_bounds(const std::optional<Mill> &mill) {
+  return mill ? Bounds{mill->radius(), 0.5 * mill->length()} : Bounds{1e300, 1e300};
+}
+
+// Kick (a half, or the last step's deferred half and this step's half), drift, forces back to
+// gravity (and the fluid's force). With Pending, the last step's second half kick is applied
+// first and the guards see the state at that step's end, as kick_check_range would have; the
+// two half kicks are added one after the other, so the result is the same bit for bit.
+template <bool Fluid, bool Uniform, bool Pending>
 int kick_drift_range(const MotionView &m, std::size_t begin, std::size_t end, double dt,
-                     double half_skin2, Vec3 g) {
+                     double half_skin2, Vec3 g, Bounds bounds) {
   double *__restrict x = m.x, *__restrict y = m.y, *__restrict z = m.z;
   double *__restrict vx = m.vx, *__restrict vy = m.vy, *__restrict vz = m.vz;
   double *__restrict wx = m.wx, *__restrict wy = m.wy, *__restrict wz = m.wz;
   double *__restrict fx = m.fx, *__restrict fy = m.fy, *__restrict fz = m.fz;
   double *__restrict tx = m.tx, *__restrict ty = m.ty, *__restrict tz = m.tz;
-  const double *__restrict mass = m.mass, *__restrict inverse_mass = m.inverse_mass,
+  const double *__restrict radius = m.radius, *__restrict mass = m.mass,
+                           *__restrict inverse_mass = m.inverse_mass,
                            *__restrict inverse_inertia = m.inverse_inertia;
   const double *__restrict x0 = m.x0, *__restrict y0 = m.y0, *__restrict z0 = m.z0;
   const double *__restrict ffx = m.ffx, *__restrict ffy = m.ffy, *__restrict ffz = m.ffz;
   const double half_dt = 0.5 * dt, gx = g.x, gy = g.y, gz = g.z;
   // One material: mass and inertia are those of slot 0 (no arrays to stream).
   const double mass0 = Uniform ? mass[0] : 0.0, a0 = Uniform ? half_dt * inverse_mass[0] : 0.0,
-               b0 = Uniform ? half_dt * inverse_inertia[0] : 0.0;
-  int moved_far = 0;
-#pragma omp simd reduction(| : moved_far)
+               b0 = Uniform ? half_dt * inverse_inertia[0] : 0.0, r0 = Uniform ? radius[0] : 0.0;
+  int outcome = 0;
+#pragma omp simd reduction(| : outcome)
   for (std::size_t i = begin; i < end; ++i) {
     const double a = Uniform ? a0 : half_dt * inverse_mass[i];
     const double b = Uniform ? b0 : half_dt * inverse_inertia[i];
     const double mi = Uniform ? mass0 : mass[i];
+    if constexpr (Pending) {
+      vx[i] += a * fx[i];
+      vy[i] += a * fy[i];
+      vz[i] += a * fz[i];
+      wx[i] += b * tx[i];
+      wy[i] += b * ty[i];
+      wz[i] += b * tz[i];
+      // One test for all nine components: a NaN or an infinity anywhere makes the sum
+      // non-finite.
+      const double ri = Uniform ? r0 : radius[i];
+      const double sum = x[i] + y[i] + z[i] + vx[i] + vy[i] + vz[i] + wx[i] + wy[i] + wz[i];
+      const double reach = bounds.shell + ri;
+      const bool inside =
+          x[i] * x[i] + y[i] * y[i] < reach * reach && std::abs(z[i]) < bounds.half_length + ri;
+      outcome |= (sum - sum != 0.0 || !inside) ? bad_bit : 0;
+    }
     vx[i] += a * fx[i];
     vy[i] += a * fy[i];
     vz[i] += a * fz[i];
@@ -199,7 +230,7 @@ int kick_drift_range(const MotionView &m, std::size_t begin, std::size_t end, do
     y[i] += dt * vy[i];
     z[i] += dt * vz[i];
     const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
-    moved_far |= dx * dx + dy * dy + dz * dz > half_skin2 ? 1 : 0;
+    outcome |= dx * dx + dy * dy + dz * dz > half_skin2 ? moved_far_bit : 0;
     fx[i] = mi * gx + (Fluid ? ffx[i] : 0.0);
     fy[i] = mi * gy + (Fluid ? ffy[i] : 0.0);
     fz[i] = mi * gz + (Fluid ? ffz[i] : 0.0);
@@ -207,14 +238,14 @@ int kick_drift_range(const MotionView &m, std::size_t begin, std::size_t end, do
     ty[i] = 0.0;
     tz[i] = 0.0;
   }
-  return moved_far;
+  return outcome;
 }
 
 // Second half kick, and the guards: returns 1 if a particle is non-finite or outside the
 // shell or the end plates by more than its radius.
 template <bool Uniform>
 int kick_check_range(const MotionView &m, std::size_t begin, std::size_t end, double dt,
-                     double shell, double half_length) {
+                     Bounds bounds) {
   const double *__restrict x = m.x, *__restrict y = m.y, *__restrict z = m.z;
   double *__restrict vx = m.vx, *__restrict vy = m.vy, *__restrict vz = m.vz;
   double *__restrict wx = m.wx, *__restrict wy = m.wy, *__restrict wz = m.wz;
@@ -239,10 +270,10 @@ int kick_check_range(const MotionView &m, std::size_t begin, std::size_t end, do
     wz[i] += b * tz[i];
     // One test for all nine components: a NaN or an infinity anywhere makes the sum non-finite.
     const double sum = x[i] + y[i] + z[i] + vx[i] + vy[i] + vz[i] + wx[i] + wy[i] + wz[i];
-    const double reach = shell + ri;
+    const double reach = bounds.shell + ri;
     const bool inside =
-        x[i] * x[i] + y[i] * y[i] < reach * reach && std::abs(z[i]) < half_length + ri;
-    bad |= (sum - sum != 0.0 || !inside) ? 1 : 0;
+        x[i] * x[i] + y[i] * y[i] < reach * reach && std::abs(z[i]) < bounds.half_length + ri;
+    bad |= (sum - sum != 0.0 || !inside) ? bad_bit : 0;
   }
   return bad;
 }
@@ -255,20 +286,27 @@ bool DemSolver::kick_drift_and_reset_forces() {
   const double dt = settings_.time_step;
   const double half_skin2 = 0.25 * settings_.skin * settings_.skin;
   const Vec3 g = settings_.gravity;
-  const bool fluid = m.ffx != nullptr;
+  const Bounds box = mill_bounds(mill_);
   const std::size_t n = p.size();
-  int moved_far = 0;
-#pragma omp parallel reduction(| : moved_far)
+  // The eight forms of the pass: with the fluid's force or not, one material or several, with
+  // the last step's half kick pending or not.
+  using Pass = int (*)(const MotionView &, std::size_t, std::size_t, double, double, Vec3, Bounds);
+  static constexpr Pass passes[8] = {
+      kick_drift_range<false, false, false>, kick_drift_range<false, false, true>,
+      kick_drift_range<false, true, false>,  kick_drift_range<false, true, true>,
+      kick_drift_range<true, false, false>,  kick_drift_range<true, false, true>,
+      kick_drift_range<true, true, false>,   kick_drift_range<true, true, true>};
+  const Pass pass =
+      passes[(m.ffx != nullptr ? 4 : 0) + (uniform_material_ ? 2 : 0) + (kick_pending_ ? 1 : 0)];
+  int outcome = 0;
+#pragma omp parallel reduction(| : outcome)
   {
     const auto [begin, end] = thread_range(n);
-    const bool uniform = uniform_material_;
-    moved_far = fluid
-                    ? (uniform ? kick_drift_range<true, true>(m, begin, end, dt, half_skin2, g)
-                               : kick_drift_range<true, false>(m, begin, end, dt, half_skin2, g))
-                    : (uniform ? kick_drift_range<false, true>(m, begin, end, dt, half_skin2, g)
-                               : kick_drift_range<false, false>(m, begin, end, dt, half_skin2, g));
+    outcome = pass(m, begin, end, dt, half_skin2, g, box);
   }
-  return moved_far != 0;
+  kick_pending_ = false;
+  if (outcome & bad_bit) report_bad_particle();
+  return (outcome & moved_far_bit) != 0;
 }
 
 void DemSolver::reset_forces() {
@@ -360,32 +398,45 @@ void DemSolver::wall_forces() {
   }
 }
 
+// The deferred second half kick, and the guards on the state it completes.
+void DemSolver::finish_kick() const {
+  if (!kick_pending_) return;
+  // The kick completes the state the caller reads (see the declaration): the solver's own
+  // arrays, never a const object's.
+  DemSolver &self = const_cast<DemSolver &>(*this);
+  self.kick_and_check();
+}
+
 void DemSolver::kick_and_check() {
   Particles &p = particles_;
   const std::size_t n = p.size();
-  // Guards: outside the shell or the end plates by more than a radius means lost through a
-  // wall (a centre entering a lifter bar or a liner's steel is caught earlier by the overlap
-  // guard, on its way in: a mesh sees a centre only up to a radius deep, Liner::contacts).
-  const double shell = mill_ ? mill_->radius() : 1e300,
-               half = mill_ ? 0.5 * mill_->length() : 1e300;
+  const Bounds box = mill_bounds(mill_);
   const MotionView m = motion_view(p, neighbours_);
-  const double *radius = p.radius.data();
   int bad = 0;
 #pragma omp parallel reduction(| : bad)
   {
     const auto [begin, end] = thread_range(n);
-    bad = uniform_material_
-              ? kick_check_range<true>(m, begin, end, settings_.time_step, shell, half)
-              : kick_check_range<false>(m, begin, end, settings_.time_step, shell, half);
+    bad = uniform_material_ ? kick_check_range<true>(m, begin, end, settings_.time_step, box)
+                            : kick_check_range<false>(m, begin, end, settings_.time_step, box);
   }
-  if (bad == 0) return;
-  // Rare: find the first bad particle for the message.
-  for (std::size_t i = 0; i < n; ++i) {
+  kick_pending_ = false;
+  if (bad != 0) report_bad_particle();
+}
+
+// Guards: outside the shell or the end plates by more than a radius means lost through a wall
+// (a centre entering a lifter bar or a liner's steel is caught earlier by the overlap guard, on
+// its way in: a mesh sees a centre only up to a radius deep, Liner::contacts). Rare: find the
+// first bad particle for the message.
+void DemSolver::report_bad_particle() const {
+  const Particles &p = particles_;
+  const Bounds box = mill_bounds(mill_);
+  for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3 xi = p.position[i];
+    const double ri = p.radius[i];
     const bool finite =
         is_finite(xi) && is_finite(p.velocity[i]) && is_finite(p.angular_velocity[i]);
-    const bool inside = xi.x * xi.x + xi.y * xi.y < (shell + radius[i]) * (shell + radius[i]) &&
-                        std::abs(xi.z) < half + radius[i];
+    const bool inside = xi.x * xi.x + xi.y * xi.y < (box.shell + ri) * (box.shell + ri) &&
+                        std::abs(xi.z) < box.half_length + ri;
     if (finite && inside) continue;
     char msg[300];
     std::snprintf(msg, sizeof msg, "particle %lld %s at t = %.6g s at (%.4g, %.4g, %.4g) m",
@@ -394,6 +445,8 @@ void DemSolver::kick_and_check() {
                   time_, xi.x, xi.y, xi.z);
     throw SimulationError(msg);
   }
+  throw SimulationError(
+      "a particle left the mill or became non-finite at t = " + std::to_string(time_) + " s");
 }
 
 CollisionSpectrum DemSolver::collision_spectrum() const {
@@ -418,6 +471,7 @@ void read_array(std::istream &in, Vec3Array &a) {
 }  // namespace
 
 void DemSolver::save(std::ostream &out) const {
+  finish_kick();
   write_value(out, dem_magic);
   write_value(out, time_);
   write_value(out, steps_);
@@ -493,6 +547,7 @@ void DemSolver::load(std::istream &in) {
   wall_force_ = read_value<Vec3>(in);
   thread_spectrum_.clear();
   pairs_ = PairStage{};
+  kick_pending_ = false;
   check_uniform_material();
   set_mill_motion();
 }

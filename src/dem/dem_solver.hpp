@@ -72,14 +72,24 @@ class DemSolver {
   void set_liners(std::vector<Liner> liners);
   const std::vector<Liner>& liners() const { return liners_.meshes; }
 
+  // One velocity-Verlet step. Its second half kick is deferred into the next step's pass over
+  // the particles (one pass over the state fewer per step) and applied before anything reads
+  // the state: particles(), mutable_particles(), save(). Applied late or early, the kick adds
+  // the same terms in the same order, so the trajectory is bit-identical either way.
   void step();
 
   double time() const { return time_; }
   std::uint64_t step_count() const { return steps_; }
   double time_step() const { return settings_.time_step; }
-  const Particles& particles() const { return particles_; }
+  // The state at the step's end (velocities included): applies a deferred half kick first.
+  const Particles& particles() const {
+    finish_kick();
+    return particles_;
+  }
+  std::size_t particle_count() const { return particles_.size(); }
   // For tests and set-up: change the state; forces are recomputed before the next step.
   Particles& mutable_particles() {
+    finish_kick();
     forces_ready_ = false;
     return particles_;
   }
@@ -112,6 +122,10 @@ class DemSolver {
   void pair_forces();
   void wall_forces();
   void kick_and_check();
+  // The deferred second half kick, if one is due. Logically const: the observable state is the
+  // synchronised one, and the kick's result does not depend on when it is applied.
+  void finish_kick() const;
+  [[noreturn]] void report_bad_particle() const;
 
   void fold_thread_spectra();
   void check_uniform_material();
@@ -130,6 +144,7 @@ class DemSolver {
   std::uint64_t steps_ = 0;
   double mill_start_ = 0.0, mill_speed_ = 0.0;
   bool forces_ready_ = false;
+  mutable bool kick_pending_ = false;  // velocities lag the forces by a half kick
   bool record_impacts_ = false;
   bool uniform_material_ = false;  // one radius and one mass: pair constants are fixed
 
