@@ -168,7 +168,8 @@ HWY_INLINE void test_vector(const View& v, std::size_t k, std::size_t valid, V r
         v.touching[k + l] = 0;
         v.hx[k + l] = v.hy[k + l] = v.hz[k + l] = 0.0;
       }
-  if (hn::AllFalse(d, touch)) return;
+  // No early return when no lane touches: a third of the entries touch, so a vector with none
+  // comes at random (one in five), and the mispredicted branch cost more than the store.
   pack(di, hn::Iota(di, static_cast<std::int64_t>(k)), hn::RebindMask(di, touch), mask_bits(touch),
        s.entry + m);
   m += hn::CountTrue(d, touch);
