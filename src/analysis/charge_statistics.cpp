@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/binary_io.hpp"
 #include "dem/sample_points.hpp"
@@ -18,6 +19,26 @@ constexpr double velocity_threshold = 1e-3;  // below this fraction a cell has n
 double angle_from_bottom(double x, double y) {
   return std::atan2(x, -y);
 }  // radians
+
+// The maps are transverse (x, y): the ball's sample points seen along the axis. Points that
+// differ only in z fall in the same cell and band bin, so each distinct (x, y) offset is binned
+// once with the number of points it stands for (17 offsets for the 29 points).
+struct PlanarPoint {
+  double x, y, weight;
+};
+
+std::vector<PlanarPoint> planar_sample_points() {
+  std::vector<PlanarPoint> out;
+  for (const Vec3& u : unit_sample_points()) {
+    auto same = std::find_if(out.begin(), out.end(),
+                             [&](const PlanarPoint& q) { return q.x == u.x && q.y == u.y; });
+    if (same != out.end())
+      same->weight += 1.0;
+    else
+      out.push_back({u.x, u.y, 1.0});
+  }
+  return out;
+}
 }  // namespace
 
 ChargeAverager::ChargeAverager(double mill_radius, double mill_length, double cell_size,
@@ -35,7 +56,7 @@ ChargeAverager::ChargeAverager(double mill_radius, double mill_length, double ce
 void ChargeAverager::accumulate(const Particles& p, std::size_t begin, std::size_t end,
                                 double* volume, double* momentum_x, double* momentum_y,
                                 double* shell_volume, Vec3& com, double& total_mass) const {
-  static const auto unit = unit_sample_points();
+  static const std::vector<PlanarPoint> unit = planar_sample_points();
   const double inner_shell = radius_ - 2.0 * diameter_;
   const double inner_shell2 = inner_shell * inner_shell, radius2 = radius_ * radius_;
   const double inverse_cell = 1.0 / cell_size_;
@@ -48,23 +69,24 @@ void ChargeAverager::accumulate(const Particles& p, std::size_t begin, std::size
     const Vec3& c0 = p.position[i];
     const double clear = inner_shell - 1.01 * r;
     const bool near_band = clear <= 0.0 || c0.x * c0.x + c0.y * c0.y >= clear * clear;
-    for (const Vec3& u : unit) {
-      const Vec3 x = p.position[i] + r * u;
-      const int ix = static_cast<int>(std::floor((x.x + radius_) * inverse_cell));
-      const int iy = static_cast<int>(std::floor((x.y + radius_) * inverse_cell));
+    for (const PlanarPoint& u : unit) {
+      const double x = c0.x + r * u.x, y = c0.y + r * u.y;
+      const double point = u.weight * point_volume;
+      const int ix = static_cast<int>(std::floor((x + radius_) * inverse_cell));
+      const int iy = static_cast<int>(std::floor((y + radius_) * inverse_cell));
       if (ix >= 0 && iy >= 0 && ix < cells_ && iy < cells_) {
         const std::size_t c = static_cast<std::size_t>(iy) * cells_ + ix;
-        volume[c] += point_volume;
-        momentum_x[c] += point_volume * v.x;
-        momentum_y[c] += point_volume * v.y;
+        volume[c] += point;
+        momentum_x[c] += point * v.x;
+        momentum_y[c] += point * v.y;
       }
       if (!near_band) continue;
-      const double rho2 = x.x * x.x + x.y * x.y;  // the band by squares: no root per point
+      const double rho2 = x * x + y * y;  // the band by squares: no root per point
       if (rho2 >= inner_shell2 && rho2 < radius2) {
-        const double a = angle_from_bottom(x.x, x.y);  // (-pi, pi]
+        const double a = angle_from_bottom(x, y);  // (-pi, pi]
         int b = static_cast<int>(std::floor((a + M_PI) / (2.0 * M_PI) * shell_bin_count));
         b = std::clamp(b, 0, shell_bin_count - 1);
-        shell_volume[b] += point_volume;
+        shell_volume[b] += point;
       }
     }
     com += p.mass[i] * p.position[i];
