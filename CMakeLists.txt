@@ -80,9 +80,16 @@ target_compile_definitions(millsim_dem PRIVATE HWY_COMPILE_ONLY_STATIC=1)
 # The fluid solver; it never includes dem/ (the coupling module will see both).
 file(GLOB millsim_cfd_sources CONFIGURE_DEPENDS src/cfd/*.cpp)
 add_library(millsim_cfd ${millsim_cfd_sources})
-target_include_directories(millsim_cfd SYSTEM PUBLIC ${HYPRE_INCLUDE_DIR})
-target_link_libraries(millsim_cfd PUBLIC millsim_geometry ${HYPRE_LIBRARY} MPI::MPI_C
-                      OpenMP::OpenMP_CXX)
+target_link_libraries(millsim_cfd PUBLIC millsim_geometry OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+# hypre and Open MPI in a plug-in, loaded only by the hypre pressure path
+# (cfd/hypre_backend.hpp): a run on the multigrid path does not map their libraries.
+add_library(millsim_hypre MODULE src/cfd/hypre/hypre_backend.cpp)
+target_include_directories(millsim_hypre PRIVATE src)
+target_include_directories(millsim_hypre SYSTEM PRIVATE ${HYPRE_INCLUDE_DIR})
+target_link_libraries(millsim_hypre PRIVATE ${HYPRE_LIBRARY} MPI::MPI_C)
+add_dependencies(millsim_cfd millsim_hypre)
+target_compile_definitions(millsim_cfd PRIVATE
+                           MILLSIM_HYPRE_PLUGIN="$<TARGET_FILE:millsim_hypre>")
 
 # The coupling of charge and fluid: the only module that sees both dem/ and cfd/.
 file(GLOB millsim_coupling_sources CONFIGURE_DEPENDS src/coupling/*.cpp)

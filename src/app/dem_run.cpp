@@ -495,7 +495,7 @@ int run_case(const RunOptions& o) {
   }
   // MPI (HYPRE's) first: started after OpenMP's threads exist it made them contend (a
   // parallel loop of the fluid ran 16x slower on 2 threads than on 1).
-  if (model_has_fluid(c.model)) ensure_mpi_initialized();
+  if (case_uses_hypre(c)) ensure_mpi_initialized();
   set_threads(o.threads);
   if (!model_has_particles(c.model)) {
     fs::create_directories(dir);
@@ -530,7 +530,7 @@ int resume_case(const std::string& out_dir, int threads, std::optional<double> s
     std::fprintf(stderr, "millsim: error: %s\n", e.what());
     return 2;
   }
-  if (model_has_fluid(c.model)) ensure_mpi_initialized();
+  if (case_uses_hypre(c)) ensure_mpi_initialized();
   set_threads(threads);
   if (!model_has_particles(c.model)) return resume_fluid_case(c, dir, stop_at, quiet);
   // The solver is rebuilt around an empty charge; the checkpoint fills in the state.

@@ -450,7 +450,7 @@ int advance(FluidRunState& r, std::optional<double> stop_at, bool quiet) {
 }  // namespace
 
 int run_fluid_case(const Case& c, const fs::path& dir, const RunOptions& o) {
-  ensure_mpi_initialized();
+  if (case_uses_hypre(c)) ensure_mpi_initialized();
   for (const char* sub : {"fields", "profiles", "vtk", "plots", "checkpoint"})
     fs::create_directories(dir / sub);
   write_text_atomic((dir / "case.toml").string(), c.resolved_toml);
@@ -473,7 +473,7 @@ int run_fluid_case(const Case& c, const fs::path& dir, const RunOptions& o) {
 
 int resume_fluid_case(const Case& c, const fs::path& dir, std::optional<double> stop_at,
                       bool quiet) {
-  ensure_mpi_initialized();
+  if (case_uses_hypre(c)) ensure_mpi_initialized();
   auto state = std::make_unique<FluidRunState>(c, dir);
   try {
     load_checkpoint(*state);

@@ -1,12 +1,7 @@
 #include "cfd/pressure_solver.hpp"
 
-// Open MPI's mpi.h pulls in the C++ bindings (libmpi_cxx) unless told not to; millsim links
-// only the C library.
-#define OMPI_SKIP_MPICXX 1
-#define MPICH_SKIP_MPICXX 1
-#include <HYPRE_struct_ls.h>
-#include <HYPRE_utilities.h>
-#include <mpi.h>
+#include <dlfcn.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -20,64 +15,11 @@
 #include <stdexcept>
 #include <string>
 
-#if defined(__SANITIZE_ADDRESS__)
-#define MILLSIM_LEAK_SANITIZER 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define MILLSIM_LEAK_SANITIZER 1
-#endif
-#endif
-#ifdef MILLSIM_LEAK_SANITIZER
-#include <sanitizer/lsan_interface.h>
-#endif
+#include "cfd/hypre_backend.hpp"
 
 namespace millsim {
 
 namespace {
-
-// Open MPI allocates during MPI_Init memory that it never frees, and unloads the plug-ins
-// that own it at MPI_Finalize (about 120 kB in 3400 blocks, unattributable), so
-// LeakSanitizer would fail every sanitizer run. Allocations made while MPI starts or stops
-// are not counted as leaks; all others still are.
-class LeakCheckPause {
- public:
-  LeakCheckPause() {
-#ifdef MILLSIM_LEAK_SANITIZER
-    __lsan_disable();
-#endif
-  }
-  ~LeakCheckPause() {
-#ifdef MILLSIM_LEAK_SANITIZER
-    __lsan_enable();
-#endif
-  }
-  LeakCheckPause(const LeakCheckPause&) = delete;
-  LeakCheckPause& operator=(const LeakCheckPause&) = delete;
-};
-
-bool mpi_initialised_here = false;
-
-// MPI_Finalize matters even for one process: without it Open MPI leaves a session directory
-// in /tmp for every run.
-void finalize_mpi_at_exit() {
-  int finalised = 0;
-  MPI_Finalized(&finalised);
-  if (finalised) return;
-  const LeakCheckPause pause;
-  HYPRE_Finalize();
-  if (mpi_initialised_here) MPI_Finalize();
-}
-
-// 7-point stencil: entry 0 is the cell itself, entries 1 + 2d and 2 + 2d the low and high
-// neighbours along axis d.
-constexpr int stencil_size = 7;
-constexpr int centre_entry = 0;
-constexpr int low_entry(int d) {
-  return 1 + 2 * d;
-}
-constexpr int high_entry(int d) {
-  return 2 + 2 * d;
-}
 
 constexpr std::array<int, 3> unit_offset(int d) {
   return {d == 0, d == 1, d == 2};
@@ -87,66 +29,63 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-void check_hypre(HYPRE_Int error, const char* call) {
-  if (error == 0) return;
-  HYPRE_ClearAllErrors();
-  throw std::runtime_error(std::string("PressureSolver: ") + call + " failed (hypre error " +
-                           std::to_string(error) + ")");
+// The directory of the running executable (an installed millsim keeps the plug-in beside it).
+std::string executable_directory() {
+  char path[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", path, sizeof path - 1);
+  if (n <= 0) return ".";
+  std::string p(path, static_cast<std::size_t>(n));
+  const auto slash = p.rfind('/');
+  return slash == std::string::npos ? "." : p.substr(0, slash);
+}
+
+struct HyprePlugin {
+  HypreStartFunction start = nullptr;
+  HypreCreateFunction create = nullptr;
+};
+
+// Loaded once, on first need, with its symbols global: Open MPI's own components, which it
+// loads in turn, look up libmpi's symbols there.
+const HyprePlugin& hypre_plugin() {
+  static const HyprePlugin plugin = [] {
+    const std::string beside = executable_directory() + "/libmillsim_hypre.so";
+    void* handle = nullptr;
+    std::string why;
+    for (const std::string& path : {std::string(MILLSIM_HYPRE_PLUGIN), beside}) {
+      handle = ::dlopen(path.c_str(), RTLD_NOW | RTLD_GLOBAL);
+      if (handle) break;
+      why = ::dlerror();
+    }
+    if (!handle)
+      throw std::runtime_error("the hypre pressure solver (pressure.solver = \"hypre\") needs " +
+                               std::string(MILLSIM_HYPRE_PLUGIN) + " or " + beside + ": " + why);
+    HyprePlugin p;
+    p.start = reinterpret_cast<HypreStartFunction>(::dlsym(handle, hypre_start_symbol));
+    p.create = reinterpret_cast<HypreCreateFunction>(::dlsym(handle, hypre_create_symbol));
+    if (!p.start || !p.create)
+      throw std::runtime_error("the hypre plug-in lacks its entry points (a stale build?)");
+    return p;
+  }();
+  return plugin;
 }
 
 }  // namespace
 
 void ensure_mpi_initialized() {
-  static const bool ready = [] {
-    const LeakCheckPause pause;
-    int initialised = 0;
-    MPI_Initialized(&initialised);
-    if (!initialised) {
-      MPI_Init(nullptr, nullptr);
-      mpi_initialised_here = true;
-    }
-    HYPRE_Init();
-    std::atexit(finalize_mpi_at_exit);
-    return true;
-  }();
-  static_cast<void>(ready);
+  hypre_plugin().start();
+}
+
+std::unique_ptr<HypreBackend> make_hypre_backend(int nx, int ny, int nz) {
+  return std::unique_ptr<HypreBackend>(hypre_plugin().create(nx, ny, nz));
 }
 
 struct PressureSolver::Hypre {
-  HYPRE_StructGrid grid = nullptr;
-  HYPRE_StructStencil stencil = nullptr;
-  HYPRE_StructMatrix matrix = nullptr;
-  HYPRE_StructVector rhs = nullptr;
-  HYPRE_StructVector solution = nullptr;
-  HYPRE_StructSolver pcg = nullptr;
-  HYPRE_StructSolver pfmg = nullptr;
-  HYPRE_Int lower[3] = {0, 0, 0};
-  HYPRE_Int upper[3] = {0, 0, 0};
+  std::unique_ptr<HypreBackend> backend;
   // Staging arrays kept between calls, because fresh memory costs page faults: on the
   // seed-mill grid the first set_coefficients takes 0.16 s, later ones 0.014 s.
   std::vector<double> matrix_values, rhs_values, solution_values;
   std::vector<std::size_t> parent;
   std::vector<std::uint8_t> pattern;  // open low faces per cell, 3 bits
-
-  void destroy_solvers() {
-    if (pcg) HYPRE_StructPCGDestroy(pcg);
-    if (pfmg) HYPRE_StructPFMGDestroy(pfmg);
-    pcg = nullptr;
-    pfmg = nullptr;
-  }
-
-  ~Hypre() {
-    // Objects that outlive MPI (a solver held in a static) are left to the process exit.
-    int finalised = 0;
-    MPI_Finalized(&finalised);
-    if (finalised) return;
-    destroy_solvers();
-    if (solution) HYPRE_StructVectorDestroy(solution);
-    if (rhs) HYPRE_StructVectorDestroy(rhs);
-    if (matrix) HYPRE_StructMatrixDestroy(matrix);
-    if (stencil) HYPRE_StructStencilDestroy(stencil);
-    if (grid) HYPRE_StructGridDestroy(grid);
-  }
 };
 
 PressureSolver::PressureSolver(const FluidGrid& grid, Options options)
@@ -171,32 +110,8 @@ PressureSolver::PressureSolver(const FluidGrid& grid, Options options)
                                         .post_sweeps = options.multigrid_sweeps});
     return;
   }
-  ensure_mpi_initialized();
-
-  Hypre& h = *hypre_;
   const auto n = grid.cell_dims();
-  for (int d = 0; d < 3; ++d) h.upper[d] = n[d] - 1;
-  HYPRE_StructGridCreate(MPI_COMM_WORLD, 3, &h.grid);
-  HYPRE_StructGridSetExtents(h.grid, h.lower, h.upper);
-  HYPRE_StructGridAssemble(h.grid);
-
-  HYPRE_StructStencilCreate(3, stencil_size, &h.stencil);
-  HYPRE_Int centre[3] = {0, 0, 0};
-  HYPRE_StructStencilSetElement(h.stencil, centre_entry, centre);
-  for (int d = 0; d < 3; ++d) {
-    const auto e = unit_offset(d);
-    HYPRE_Int low[3] = {-e[0], -e[1], -e[2]};
-    HYPRE_Int high[3] = {e[0], e[1], e[2]};
-    HYPRE_StructStencilSetElement(h.stencil, low_entry(d), low);
-    HYPRE_StructStencilSetElement(h.stencil, high_entry(d), high);
-  }
-
-  HYPRE_StructMatrixCreate(MPI_COMM_WORLD, h.grid, h.stencil, &h.matrix);
-  HYPRE_StructMatrixInitialize(h.matrix);
-  HYPRE_StructVectorCreate(MPI_COMM_WORLD, h.grid, &h.rhs);
-  HYPRE_StructVectorInitialize(h.rhs);
-  HYPRE_StructVectorCreate(MPI_COMM_WORLD, h.grid, &h.solution);
-  HYPRE_StructVectorInitialize(h.solution);
+  hypre_->backend = make_hypre_backend(n[0], n[1], n[2]);
 }
 
 PressureSolver::~PressureSolver() = default;
@@ -339,12 +254,7 @@ void PressureSolver::set_coefficients(const FaceField& coefficient) {
     row[centre_entry] = 1.0;
   }
 
-  HYPRE_Int entries[stencil_size];
-  for (int e = 0; e < stencil_size; ++e) entries[e] = e;
-  check_hypre(HYPRE_StructMatrixSetBoxValues(h.matrix, h.lower, h.upper, stencil_size, entries,
-                                             values.data()),
-              "HYPRE_StructMatrixSetBoxValues");
-  check_hypre(HYPRE_StructMatrixAssemble(h.matrix), "HYPRE_StructMatrixAssemble");
+  h.backend->set_matrix(values.data());
 
   // A fresh PFMG per matrix: its setup run again on the same object leaks the previous
   // hierarchy and starts from the grid spacings it estimated, then scaled, the first time
@@ -353,7 +263,7 @@ void PressureSolver::set_coefficients(const FaceField& coefficient) {
   // the matrix's values change in place: PCG multiplies by the new matrix and PFMG smooths with
   // it on the finest level, its coarse operators those of the last set-up (a fixed symmetric
   // preconditioner, which keeps PCG exact; only its quality decays).
-  if (options_.reuse_setup_slack < 0 || !h.pcg || pattern_changed) {
+  if (options_.reuse_setup_slack < 0 || !h.backend->has_solvers() || pattern_changed) {
     build_solvers();
   } else {
     setup_stale_ = true;
@@ -372,29 +282,16 @@ void PressureSolver::use_robust_options() {
 }
 
 void PressureSolver::build_solvers() {
-  Hypre& h = *hypre_;
-  h.destroy_solvers();
   ++setups_;
   iterations_after_setup_ = -1;
   setup_stale_ = false;
-  HYPRE_StructPFMGCreate(MPI_COMM_WORLD, &h.pfmg);
-  HYPRE_StructPFMGSetMaxIter(h.pfmg, 1);
-  HYPRE_StructPFMGSetTol(h.pfmg, 0.0);
-  HYPRE_StructPFMGSetZeroGuess(h.pfmg);
-  HYPRE_StructPFMGSetRelaxType(h.pfmg, options_.relax_type);
-  HYPRE_StructPFMGSetRAPType(h.pfmg, options_.rap_type);
-  HYPRE_StructPFMGSetNumPreRelax(h.pfmg, options_.pre_relaxations);
-  HYPRE_StructPFMGSetNumPostRelax(h.pfmg, options_.post_relaxations);
-  HYPRE_StructPFMGSetSkipRelax(h.pfmg, options_.skip_relax);
-
-  HYPRE_StructPCGCreate(MPI_COMM_WORLD, &h.pcg);
-  HYPRE_StructPCGSetTol(h.pcg, options_.tolerance);
-  HYPRE_StructPCGSetMaxIter(h.pcg, options_.max_iterations);
-  HYPRE_StructPCGSetTwoNorm(h.pcg, 1);
-  HYPRE_StructPCGSetRelChange(h.pcg, 0);
-  HYPRE_StructPCGSetLogging(h.pcg, 1);
-  HYPRE_StructPCGSetPrecond(h.pcg, HYPRE_StructPFMGSolve, HYPRE_StructPFMGSetup, h.pfmg);
-  check_hypre(HYPRE_StructPCGSetup(h.pcg, h.matrix, h.rhs, h.solution), "HYPRE_StructPCGSetup");
+  hypre_->backend->set_up({.tolerance = options_.tolerance,
+                           .max_iterations = options_.max_iterations,
+                           .relax_type = options_.relax_type,
+                           .rap_type = options_.rap_type,
+                           .pre_relaxations = options_.pre_relaxations,
+                           .post_relaxations = options_.post_relaxations,
+                           .skip_relax = options_.skip_relax});
 }
 
 PressureSolver::Stats PressureSolver::solve(const std::vector<double>& rhs,
@@ -463,15 +360,9 @@ PressureSolver::Stats PressureSolver::solve(const std::vector<double>& rhs,
     return stats;
   }
 
-  HYPRE_StructVectorSetBoxValues(h.rhs, h.lower, h.upper, b.data());
-  HYPRE_StructVectorAssemble(h.rhs);
-  HYPRE_StructVectorSetBoxValues(h.solution, h.lower, h.upper, guess.data());
-  HYPRE_StructVectorAssemble(h.solution);
-  HYPRE_Int error = HYPRE_StructPCGSolve(h.pcg, h.matrix, h.rhs, h.solution);
-  HYPRE_ClearAllErrors();  // non-convergence is judged from the residual below
-  HYPRE_Int iterations = 0;
-  HYPRE_StructPCGGetNumIterations(h.pcg, &iterations);
-  HYPRE_StructPCGGetFinalRelativeResidualNorm(h.pcg, &stats.relative_residual);
+  HypreSolveResult result = h.backend->solve(b.data(), guess.data());
+  int error = result.error, iterations = result.iterations;
+  stats.relative_residual = result.relative_residual;
   if (!(stats.relative_residual <= options_.tolerance) &&
       (options_.rap_type != 0 || options_.relax_type != 1)) {
     // The fast non-Galerkin coarse operators are not positive definite for every geometry (an
@@ -486,14 +377,10 @@ PressureSolver::Stats PressureSolver::solve(const std::vector<double>& rhs,
     // A start that already solves the system to round-off (a flow at steady state) can make
     // PCG break down on its first step (p.Ap = 0); start again from zero.
     std::fill(guess.begin(), guess.end(), 0.0);
-    HYPRE_StructVectorSetBoxValues(h.solution, h.lower, h.upper, guess.data());
-    HYPRE_StructVectorAssemble(h.solution);
-    error = HYPRE_StructPCGSolve(h.pcg, h.matrix, h.rhs, h.solution);
-    HYPRE_ClearAllErrors();
-    HYPRE_Int again = 0;
-    HYPRE_StructPCGGetNumIterations(h.pcg, &again);
-    iterations += again;
-    HYPRE_StructPCGGetFinalRelativeResidualNorm(h.pcg, &stats.relative_residual);
+    result = h.backend->solve(b.data(), guess.data());
+    error = result.error;
+    iterations += result.iterations;
+    stats.relative_residual = result.relative_residual;
   }
   stats.iterations = iterations;
   // Set-up reuse: a new set-up for the next solve once this one needed more than the slack
@@ -502,7 +389,7 @@ PressureSolver::Stats PressureSolver::solve(const std::vector<double>& rhs,
     iterations_after_setup_ = iterations;
   else if (setup_stale_ && iterations > iterations_after_setup_ + options_.reuse_setup_slack)
     build_solvers();
-  HYPRE_StructVectorGetBoxValues(h.solution, h.lower, h.upper, x.data());
+  h.backend->solution(x.data());
   for (std::size_t c = 0; c < cells; ++c) {
     const int r = component_[c];
     if (r < 0 || pinned_cell_[r] == c) x[c] = 0.0;

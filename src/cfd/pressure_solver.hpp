@@ -29,8 +29,11 @@
 namespace millsim {
 
 // hypre needs MPI; a millsim run is one process started without mpirun (an MPI singleton).
-// Calls MPI_Init unless MPI is already initialised, then HYPRE_Init, and registers their
-// finalisation at exit (MPI_Finalize only if MPI was initialised here). Safe to call often.
+// Loads the hypre plug-in (cfd/hypre_backend.hpp), calls MPI_Init unless MPI is already
+// initialised, then HYPRE_Init, and registers their finalisation at exit (MPI_Finalize only if
+// MPI was initialised here). Safe to call often. Only the hypre path needs it: a solver of
+// that method calls it itself; a driver calls it first only to start MPI before OpenMP's
+// threads.
 void ensure_mpi_initialized();
 
 class PressureSolver {

@@ -99,15 +99,15 @@ struct FluidSpec {
   double cell_size = 0.0;              // m (from fluid.cells when that is given)
   long long cells_in_mill = 0;         // requested count, 0 when cell_size was given
   std::string turbulence = "laminar";  // or "realizable_k_epsilon"
-    int turbulence_substeps = 4;         // most k-epsilon sub-steps per fluid step (explicit)
+  int turbulence_substeps = 4;         // most k-epsilon sub-steps per fluid step (explicit)
   std::string turbulence_transport = "implicit";  // implicit | explicit
-  std::string frame = "lab";           // "lab" or "mill" (resolved from "auto")
+  std::string frame = "lab";                      // "lab" or "mill" (resolved from "auto")
   double courant = 0.4;
-  double max_step = 1e-2;             // s
-      double pressure_tolerance = 1e-7;          // relative residual
+  double max_step = 1e-2;                     // s
+  double pressure_tolerance = 1e-7;           // relative residual
   std::string pressure_solver = "multigrid";  // hypre | multigrid
-  double vof_compression = 1.0;       // interface compression coefficient
-  double min_open_fraction = 0.3;     // smaller cut cells are closed
+  double vof_compression = 1.0;               // interface compression coefficient
+  double min_open_fraction = 0.3;             // smaller cut cells are closed
 };
 
 // Which parts of the physics a model runs.
@@ -137,6 +137,12 @@ struct Case {
   OutputSpec output;
   std::string resolved_toml;  // the whole input with defaults, for DIR/case.toml
 };
+
+// Whether a run solves its pressure with hypre (and so needs MPI, started before OpenMP's
+// threads: ensure_mpi_initialized).
+inline bool case_uses_hypre(const Case& c) {
+  return model_has_fluid(c.model) && c.fluid.pressure_solver == "hypre";
+}
 
 // The registry of every key (used by describe, validation and defaults).
 const Schema& case_schema();

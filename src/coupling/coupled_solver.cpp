@@ -49,9 +49,7 @@ CoupledSolver::CoupledSolver(DemSolver& dem, const MillSpec& mill, const FluidPr
       flow_(grid_around(wall_, settings.cell_size), wall_, fluid,
             with_step(flow_options, settings.coupling_interval * dem.time_step())),
       exchange_(flow_, settings.exchange, particle_diameter),
-      stage_coupling_(timers_.stage("coupling_and_fluid")) {
-  ensure_mpi_initialized();
-}
+      stage_coupling_(timers_.stage("coupling_and_fluid")) {}
 
 void CoupledSolver::start(double slurry_volume) {
   exchange_.start(dem_.particles());
