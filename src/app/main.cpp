@@ -1,5 +1,7 @@
 // The millsim command line: run, resume, check and describe cases; sweep a case over values of
 // some keys; compare runs.
+#include <malloc.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
@@ -13,6 +15,14 @@
 #include "core/case.hpp"
 
 int main(int argc, char** argv) {
+  // The heap (docs/performance.md, "Memory and the heap"): one malloc arena for all threads
+  // (they allocate only while setting up; a second arena held about 1 MB of the seed case's
+  // 27 MB), and the particle and list arrays in the heap, not each in its own mapping. glibc
+  // maps blocks above 128 kB apart, page-aligned: the twenty arrays the kick streams then
+  // started at the same offset within a page, and the kick ran five times slower (4 kB
+  // aliasing of its loads and stores); in the heap they lie end to end, staggered.
+  mallopt(M_ARENA_MAX, 1);
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);  // glibc's largest
   CLI::App app{
       "millsim: simulator of tumbling (ball) mills - the DEM charge, the VOF slurry and their "
       "coupling"};
