@@ -468,6 +468,30 @@ void read_array(std::istream &in, Vec3Array &a) {
   read_vector(in, a.y);
   read_vector(in, a.z);
 }
+
+// Single-precision values as the checkpoint's doubles (its layout is write_vector<double>'s),
+// converted a block at a time rather than through a double copy of the whole array.
+void write_widened(std::ostream &out, const std::vector<float> &v) {
+  write_value<std::uint64_t>(out, v.size());
+  double block[1024];
+  for (std::size_t at = 0; at < v.size(); at += 1024) {
+    const std::size_t n = std::min<std::size_t>(1024, v.size() - at);
+    for (std::size_t k = 0; k < n; ++k) block[k] = v[at + k];
+    out.write(reinterpret_cast<const char *>(block), static_cast<std::streamsize>(n * 8));
+  }
+}
+void read_narrowed(std::istream &in, std::vector<float> &v) {
+  const auto n = read_value<std::uint64_t>(in);
+  if (n > (1ull << 36)) throw std::runtime_error("checkpoint is corrupt (array too large)");
+  v.resize(n);
+  double block[1024];
+  for (std::size_t at = 0; at < n; at += 1024) {
+    const std::size_t m = std::min<std::size_t>(1024, n - at);
+    in.read(reinterpret_cast<char *>(block), static_cast<std::streamsize>(m * 8));
+    if (!in) throw std::runtime_error("checkpoint is truncated");
+    for (std::size_t k = 0; k < m; ++k) v[at + k] = static_cast<float>(block[k]);
+  }
+}
 }  // namespace
 
 void DemSolver::save(std::ostream &out) const {
@@ -493,7 +517,9 @@ void DemSolver::save(std::ostream &out) const {
   write_vector(out, nl.offset);
   write_vector(out, nl.row);
   write_vector(out, nl.partner);
-  write_array(out, nl.history);
+  write_widened(out, nl.history.x);
+  write_widened(out, nl.history.y);
+  write_widened(out, nl.history.z);
   write_vector(out, nl.touching);
   write_array(out, nl.reference_position);
   write_vector(out, nl.built_id);
@@ -532,7 +558,9 @@ void DemSolver::load(std::istream &in) {
   read_vector(in, nl.offset);
   read_vector(in, nl.row);
   read_vector(in, nl.partner);
-  read_array(in, nl.history);
+  read_narrowed(in, nl.history.x);
+  read_narrowed(in, nl.history.y);
+  read_narrowed(in, nl.history.z);
   read_vector(in, nl.touching);
   read_array(in, nl.reference_position);
   read_vector(in, nl.built_id);

@@ -181,7 +181,7 @@ void NeighbourList::build(const Particles& p) {
   //    the two slots they have now (a counting sort) and seen from that side.
   std::vector<std::uint32_t> kept_start(n + 1, 0);
   std::vector<std::uint32_t> kept_other;  // the pair's other slot now
-  Vec3Array kept;                         // its spring (separate arrays: 28 bytes a pair, not 32)
+  SpringArray kept;                       // its spring (separate arrays: 16 bytes a pair)
   if (built_id.size() + 1 == offset.size()) {
     const SlotOfId slot_of(p);
     // Both passes find the two slots again (an array of owners would be 4 bytes per entry
@@ -194,7 +194,7 @@ void NeighbourList::build(const Particles& p) {
     }
     std::partial_sum(kept_start.begin(), kept_start.end(), kept_start.begin());
     kept_other.resize(kept_start[n]);
-    kept.resize(kept_start[n]);
+    kept.assign(kept_start[n], Vec3{});
     std::vector<std::uint32_t> fill(kept_start.begin(), kept_start.end() - 1);
     for (std::size_t k = 0; k < partner.size(); ++k) {
       if (!touching[k]) continue;
@@ -280,7 +280,7 @@ void NeighbourList::build(const Particles& p) {
     std::vector<std::int32_t>().swap(partner);
     std::vector<std::uint32_t>().swap(row);
     std::vector<std::uint8_t>().swap(touching);
-    history = Vec3Array();
+    history = SpringArray();
     partner.reserve(room);
     row.reserve(room);
     touching.reserve(room);

@@ -20,13 +20,48 @@
 
 namespace millsim {
 
+// The pairs' tangential springs in single precision: 12 bytes a list entry instead of 24 (the
+// list has 3.5 entries a ball on the seed case; issue 12's memory target). The contact law
+// works in double and rounds the spring to float once a step, a relative 6e-8 of the spring
+// (whose force the Coulomb limit caps at mu F_n); the DEM regression references
+// (tests/regression) judge the physics. Checkpoints store the springs as doubles.
+class SpringArray {
+ public:
+  std::vector<float> x, y, z;
+
+  struct Ref {
+    float &x, &y, &z;
+    Ref& operator=(const Vec3& v) {
+      x = static_cast<float>(v.x);
+      y = static_cast<float>(v.y);
+      z = static_cast<float>(v.z);
+      return *this;
+    }
+    operator Vec3() const { return {x, y, z}; }
+  };
+
+  std::size_t size() const { return x.size(); }
+  void reserve(std::size_t n) {
+    x.reserve(n);
+    y.reserve(n);
+    z.reserve(n);
+  }
+  void assign(std::size_t n, const Vec3& v) {
+    x.assign(n, static_cast<float>(v.x));
+    y.assign(n, static_cast<float>(v.y));
+    z.assign(n, static_cast<float>(v.z));
+  }
+  Ref operator[](std::size_t i) { return {x[i], y[i], z[i]}; }
+  Vec3 operator[](std::size_t i) const { return {x[i], y[i], z[i]}; }
+};
+
 class NeighbourList {
  public:
   // Pairs of slot i: entries [offset[i], offset[i + 1]), partner slots > i, ascending.
   std::vector<std::uint32_t> offset;
   std::vector<std::uint32_t> row;      // i of each entry (the pair stage runs over entries)
   std::vector<std::int32_t> partner;   // j of each entry
-  Vec3Array history;                   // tangential spring xi_t of the pair, on i's side
+  SpringArray history;                 // tangential spring xi_t of the pair, on i's side
   std::vector<std::uint8_t> touching;  // 1 while the spheres overlap
 
   double skin = 0.0;                   // m

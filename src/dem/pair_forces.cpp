@@ -117,7 +117,7 @@ struct View {
   double *fx, *fy, *fz, *tx, *ty, *tz;
   const std::uint32_t* row;
   const std::int32_t* partner;
-  double *hx, *hy, *hz;
+  float *hx, *hy, *hz;  // the springs, single precision (neighbour_list.hpp)
   std::uint8_t* touching;
 };
 
@@ -166,7 +166,7 @@ HWY_INLINE void test_vector(const View& v, std::size_t k, std::size_t valid, V r
     for (std::size_t l = 0; l < valid; ++l)
       if ((separated >> l) & 1u) {  // the pair has separated: forget its spring
         v.touching[k + l] = 0;
-        v.hx[k + l] = v.hy[k + l] = v.hz[k + l] = 0.0;
+        v.hx[k + l] = v.hy[k + l] = v.hz[k + l] = 0.0f;
       }
   // No early return when no lane touches: a third of the entries touch, so a vector with none
   // comes at random (one in five), and the mispredicted branch cost more than the store.
@@ -306,9 +306,9 @@ void block_forces(const LawLanes<V>& law, const View& v, std::size_t k_begin, st
         sfx = sfy = sfz = stx = sty = stz = 0.0;
         current = i;
       }
-      v.hx[e] = s.hx[q];
-      v.hy[e] = s.hy[q];
-      v.hz[e] = s.hz[q];
+      v.hx[e] = static_cast<float>(s.hx[q]);
+      v.hy[e] = static_cast<float>(s.hy[q]);
+      v.hz[e] = static_cast<float>(s.hz[q]);
       if (v.touching[e] == 0) {  // a contact that begins now
         v.touching[e] = 1;
         if (record) spectrum.record(CollisionSpectrum::particle_particle, s.energy[q]);

@@ -47,4 +47,20 @@ inline V gather(const double* HWY_RESTRICT base, const Index* HWY_RESTRICT idx) 
 #endif
 }
 
+// The same from single-precision values, widened to double.
+template <typename Index>
+inline V gather(const float* HWY_RESTRICT base, const Index* HWY_RESTRICT idx) {
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+  return V{_mm512_set_pd(base[idx[7]], base[idx[6]], base[idx[5]], base[idx[4]], base[idx[3]],
+                         base[idx[2]], base[idx[1]], base[idx[0]])};
+#elif HWY_TARGET == HWY_AVX2
+  return V{_mm256_set_pd(base[idx[3]], base[idx[2]], base[idx[1]], base[idx[0]])};
+#else
+  const D d;
+  alignas(64) double lanes[max_lanes];
+  for (std::size_t c = 0; c < hn::Lanes(d); ++c) lanes[c] = base[idx[c]];
+  return hn::Load(d, lanes);
+#endif
+}
+
 }  // namespace millsim::simd
