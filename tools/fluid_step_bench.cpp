@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -21,6 +22,7 @@
 
 #include "app/fluid_run.hpp"
 #include "cfd/flow_solver.hpp"
+#include "cfd/k_epsilon.hpp"
 #include "core/case.hpp"
 #include "core/timers.hpp"
 #include "geometry/mill.hpp"
@@ -87,6 +89,18 @@ int main(int argc, char** argv) {
       "largest volume change/step %.2e  digest-free end time %.9g\n",
       steps, flow.time() - t_start, wall_s, steps * double(flow.open_cells()) / wall_s,
       double(iterations) / steps, worst_volume_error, flow.time());
+  // Bit-identity checks: the fluid digest (slurry fraction and velocities) and the k-epsilon
+  // state's.
+  std::uint64_t turbulence_digest = 1469598103934665603ull;
+  if (const RealizableKEpsilon* ke = flow.turbulence()) {
+    for (const std::vector<double>* v : {&ke->k(), &ke->epsilon(), &ke->eddy_viscosity()}) {
+      const auto* bytes = reinterpret_cast<const unsigned char*>(v->data());
+      for (std::size_t b = 0; b < v->size() * sizeof(double); ++b)
+        turbulence_digest = (turbulence_digest ^ bytes[b]) * 1099511628211ull;
+    }
+  }
+  std::printf("state digest %s  turbulence digest %016llx\n", fluid_digest(flow).c_str(),
+              static_cast<unsigned long long>(turbulence_digest));
   for (const auto& [name, seconds] : flow.timers().entries())
     std::printf("  %-12s %8.3f s  %5.1f %%\n", name.c_str(), seconds, 100.0 * seconds / wall_s);
   return 0;
