@@ -1,5 +1,7 @@
 #include "cfd/k_epsilon.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -380,80 +382,148 @@ void RealizableKEpsilon::implicit_transport_and_sources(const TurbulenceFields& 
                                              static_cast<std::size_t>(grid_.nx) * grid_.ny};
   const std::array<std::size_t, 3> face_step{face_stride(grid_, 0), face_stride(grid_, 1),
                                              face_stride(grid_, 2)};
-#pragma omp parallel for collapse(2) schedule(static) if (threaded)
-  for (int kk = 0; kk < grid_.nz; ++kk)
-    for (int jj = 0; jj < grid_.ny; ++jj)
-      for (int ii = 0; ii < grid_.nx; ++ii) {
-        const std::size_t i = grid_.cell(ii, jj, kk);
-        if (!unknown(ii, jj, kk, i)) continue;
-        const double volume = open[i] * grid_.cell_volume();
-        const double k_c = k_[i], eps_c = epsilon_[i];
-        const double gamma_k = gamma_k_[i];
-        const double gamma_eps = gamma_eps_[i];
-        double k_sum = 0.0, eps_sum = 0.0, k_correction = 0.0, eps_correction = 0.0;
-        int slot = 0;
-        for (int d = 0; d < 3; ++d) {
-          const std::size_t low_face = grid_.face(d, ii, jj, kk);
-          const std::size_t cs = cell_step[d], fs = face_step[d];
-          for (int side : {-1, 1}) {
-            const auto s = static_cast<std::size_t>(slot++);
-            k_coefficient_[s][i] = eps_coefficient_[s][i] = 0.0;
-            const std::size_t face = side < 0 ? low_face : low_face + fs;
-            const double area = aperture[d][face] * grid_.face_area();
-            const std::size_t n = side < 0 ? i - cs : i + cs;
-            if (!(area > 0.0) || !(open[n] > 0.0)) continue;
-            const double outflux = side * u[d][face] * area;
-            const double inflow = std::max(-outflux, 0.0);
-            const double conductance = area / (h * rho[i]);
-            k_coefficient_[s][i] = inflow + harmonic_mean(gamma_k, gamma_k_[n]) * conductance;
-            eps_coefficient_[s][i] = inflow + harmonic_mean(gamma_eps, gamma_eps_[n]) * conductance;
-            k_sum += k_coefficient_[s][i];
-            eps_sum += eps_coefficient_[s][i];
-            if (!second_order) continue;
-            // Deferred correction: van Leer's face value less the upwind one, at time n. The
-            // cell behind the upwind one and the face between them, by the side and the sign.
-            const bool outflow = outflux >= 0.0;
-            const std::size_t uw = outflow ? i : n, dw = outflow ? n : i;
-            std::size_t uu, behind_face;
-            if (outflow) {
-              uu = side < 0 ? i + cs : i - cs;
-              behind_face = side < 0 ? low_face + fs : low_face;
-            } else {
-              uu = side < 0 ? n - cs : n + cs;
-              behind_face = side < 0 ? low_face - fs : low_face + 2 * fs;
-            }
-            if (open[uu] > 0.0 && aperture[d][behind_face] > 0.0) {
-              k_correction -= outflux * (van_leer_face_value(k_[uu], k_[uw], k_[dw]) - k_[uw]);
-              eps_correction -=
-                  outflux *
-                  (van_leer_face_value(epsilon_[uu], epsilon_[uw], epsilon_[dw]) - epsilon_[uw]);
-            }
+  const double face_area = grid_.face_area();
+  // The terms of one face that joins two open cells, once per face, as its low cell sees them
+  // (area 0 for any other face): the flux F = u a h^2 out of the low cell, the harmonic-mean
+  // diffusivities, and the deferred corrections F (phi_VL - phi_U). The high cell sees -F and
+  // the negated corrections, which are the values it would compute itself, bit for bit (the
+  // harmonic mean is symmetric in its arguments, and the upwind cell, the cell behind it and
+  // the van Leer value depend only on the sign of F; at F = 0 the corrections are zero either
+  // way).
+  const auto face_terms = [&](int d, std::size_t face, std::size_t lo, std::size_t hi,
+                              FaceTerms& t) {
+    const double area = aperture[d][face] * face_area;
+    if (!(area > 0.0) || !(open[lo] > 0.0) || !(open[hi] > 0.0)) {
+      t.area = 0.0;
+      return;
+    }
+    t.area = area;
+    t.flux = u[d][face] * area;
+    t.k_gamma = harmonic_mean(gamma_k_[lo], gamma_k_[hi]);
+    t.eps_gamma = harmonic_mean(gamma_eps_[lo], gamma_eps_[hi]);
+    t.k_correction = t.eps_correction = 0.0;
+    if (!second_order) return;
+    // The cell behind the upwind one and the face between them.
+    const bool forward = t.flux >= 0.0;
+    const std::size_t uw = forward ? lo : hi, dw = forward ? hi : lo;
+    const std::size_t uu = forward ? lo - cell_step[d] : hi + cell_step[d];
+    const std::size_t behind_face = forward ? face - face_step[d] : face + face_step[d];
+    if (open[uu] > 0.0 && aperture[d][behind_face] > 0.0) {
+      t.k_correction = t.flux * (van_leer_face_value(k_[uu], k_[uw], k_[dw]) - k_[uw]);
+      t.eps_correction =
+          t.flux * (van_leer_face_value(epsilon_[uu], epsilon_[uw], epsilon_[dw]) - epsilon_[uw]);
+    }
+  };
+  // Threads take contiguous slabs of planes; each keeps the terms of the z faces below and above
+  // its plane, of the y faces below and above its row, and of the x face below its cell (a slab's
+  // first plane computes its low z faces itself).
+  const std::size_t plane = static_cast<std::size_t>(grid_.nx) * grid_.ny;
+  const std::size_t row_length = static_cast<std::size_t>(grid_.nx);
+  const std::size_t per_thread = 2 * plane + 2 * row_length;
+  const int threads = threaded ? omp_get_max_threads() : 1;
+  if (face_terms_.size() < per_thread * static_cast<std::size_t>(threads))
+    face_terms_.resize(per_thread * static_cast<std::size_t>(threads));
+#pragma omp parallel if (threaded)
+  {
+    FaceTerms* buffer = face_terms_.data() +
+                        per_thread * static_cast<std::size_t>(threaded ? omp_get_thread_num() : 0);
+    FaceTerms* z_low = buffer;
+    FaceTerms* z_high = buffer + plane;
+    FaceTerms* y_low = buffer + 2 * plane;
+    FaceTerms* y_high = y_low + row_length;
+    int previous_k = -2;
+#pragma omp for schedule(static)
+    for (int kk = m; kk < grid_.nz - m; ++kk) {
+      if (kk != previous_k + 1)
+        for (int jj = m; jj < grid_.ny - m; ++jj)
+          for (int ii = m; ii < grid_.nx - m; ++ii) {
+            const std::size_t i = grid_.cell(ii, jj, kk);
+            face_terms(2, grid_.face(2, ii, jj, kk), i - cell_step[2], i,
+                       z_low[i - static_cast<std::size_t>(kk) * plane]);
           }
+      previous_k = kk;
+      for (int jj = m; jj < grid_.ny - m; ++jj) {
+        if (jj == m)
+          for (int ii = m; ii < grid_.nx - m; ++ii) {
+            const std::size_t i = grid_.cell(ii, jj, kk);
+            face_terms(1, grid_.face(1, ii, jj, kk), i - cell_step[1], i,
+                       y_low[static_cast<std::size_t>(ii)]);
+          }
+        FaceTerms x_low, x_high;
+        {
+          const std::size_t i = grid_.cell(m, jj, kk);
+          face_terms(0, grid_.face(0, m, jj, kk), i - 1, i, x_low);
         }
-        const double nu = mu[i] / rho[i];
-        const double inertia = volume / dt;
-        double k_production = 0.0, k_rate = 0.0, eps_production = 0.0, eps_rate = 0.0;
-        if (wall_y_[i] > 0.0) {
-          const double y = wall_y_[i];
-          const double u_tau = friction_velocity_[i];
-          const bool viscous_sublayer = wall_y_plus(u_tau, y, nu) < wall_law::laminar_y_plus;
-          k_production = viscous_sublayer ? 0.0 : log_law_production(rho[i], u_tau, y) / rho[i];
-          k_rate = viscous_sublayer ? viscous_sublayer_dissipation_rate(nu, y)
-                                    : log_layer_dissipation_rate(k_c, y);
-        } else {
-          const double s = strain_modulus_[i];
-          k_production = model_viscosity_[i] * s * s / rho[i];
-          k_rate = eps_c / k_c;
-          eps_production = realizable_c1(s * k_c / eps_c) * s * eps_c;
-          eps_rate = epsilon_destruction_rate(k_c, eps_c, nu);
+        for (int ii = m; ii < grid_.nx - m; ++ii) {
+          const std::size_t i = grid_.cell(ii, jj, kk);
+          const std::size_t in_plane = i - static_cast<std::size_t>(kk) * plane;
+          std::array<std::size_t, 3> low_face{grid_.face(0, ii, jj, kk), grid_.face(1, ii, jj, kk),
+                                              grid_.face(2, ii, jj, kk)};
+          face_terms(0, low_face[0] + face_step[0], i, i + 1, x_high);
+          face_terms(1, low_face[1] + face_step[1], i, i + cell_step[1],
+                     y_high[static_cast<std::size_t>(ii)]);
+          face_terms(2, low_face[2] + face_step[2], i, i + cell_step[2], z_high[in_plane]);
+          const FaceTerms* side_terms[6] = {&x_low,
+                                            &x_high,
+                                            &y_low[static_cast<std::size_t>(ii)],
+                                            &y_high[static_cast<std::size_t>(ii)],
+                                            &z_low[in_plane],
+                                            &z_high[in_plane]};
+          if (open[i] > 0.0) {
+            const double volume = open[i] * grid_.cell_volume();
+            const double k_c = k_[i], eps_c = epsilon_[i];
+            const double h_rho = h * rho[i];
+            double k_sum = 0.0, eps_sum = 0.0, k_correction = 0.0, eps_correction = 0.0;
+            for (std::size_t s = 0; s < 6; ++s) {
+              k_coefficient_[s][i] = eps_coefficient_[s][i] = 0.0;
+              const FaceTerms& t = *side_terms[s];
+              if (!(t.area > 0.0)) continue;
+              // The cell is the face's high cell on its low sides (even slots).
+              const bool high = (s & 1) == 0;
+              const double inflow = std::max(high ? t.flux : -t.flux, 0.0);
+              const double conductance = t.area / h_rho;
+              k_coefficient_[s][i] = inflow + t.k_gamma * conductance;
+              eps_coefficient_[s][i] = inflow + t.eps_gamma * conductance;
+              k_sum += k_coefficient_[s][i];
+              eps_sum += eps_coefficient_[s][i];
+              if (high) {
+                k_correction += t.k_correction;
+                eps_correction += t.eps_correction;
+              } else {
+                k_correction -= t.k_correction;
+                eps_correction -= t.eps_correction;
+              }
+            }
+            const double nu = mu[i] / rho[i];
+            const double inertia = volume / dt;
+            double k_production = 0.0, k_rate = 0.0, eps_production = 0.0, eps_rate = 0.0;
+            if (wall_y_[i] > 0.0) {
+              const double y = wall_y_[i];
+              const double u_tau = friction_velocity_[i];
+              const bool viscous_sublayer = wall_y_plus(u_tau, y, nu) < wall_law::laminar_y_plus;
+              k_production = viscous_sublayer ? 0.0 : log_law_production(rho[i], u_tau, y) / rho[i];
+              k_rate = viscous_sublayer ? viscous_sublayer_dissipation_rate(nu, y)
+                                        : log_layer_dissipation_rate(k_c, y);
+            } else {
+              const double s = strain_modulus_[i];
+              k_production = model_viscosity_[i] * s * s / rho[i];
+              k_rate = eps_c / k_c;
+              eps_production = realizable_c1(s * k_c / eps_c) * s * eps_c;
+              eps_rate = epsilon_destruction_rate(k_c, eps_c, nu);
+            }
+            k_rhs_[i] = inertia * k_c + volume * k_production + std::max(k_correction, 0.0);
+            k_diagonal_[i] = inertia + k_sum + volume * k_rate + std::max(-k_correction, 0.0) / k_c;
+            eps_rhs_[i] = inertia * eps_c + volume * eps_production + std::max(eps_correction, 0.0);
+            eps_diagonal_[i] =
+                inertia + eps_sum + volume * eps_rate + std::max(-eps_correction, 0.0) / eps_c;
+          }
+          x_low = x_high;
         }
-        k_rhs_[i] = inertia * k_c + volume * k_production + std::max(k_correction, 0.0);
-        k_diagonal_[i] = inertia + k_sum + volume * k_rate + std::max(-k_correction, 0.0) / k_c;
-        eps_rhs_[i] = inertia * eps_c + volume * eps_production + std::max(eps_correction, 0.0);
-        eps_diagonal_[i] =
-            inertia + eps_sum + volume * eps_rate + std::max(-eps_correction, 0.0) / eps_c;
+        std::swap(y_low, y_high);
       }
-
+      std::swap(z_low, z_high);
+    }
+  }
   // Red-black Gauss-Seidel sweeps in place over the unknown cells (held cells keep their
   // value): each colour reads only the other, so the result does not depend on the threads.
   const auto sweep = [&](const std::array<std::vector<double>, 6>& coefficient,

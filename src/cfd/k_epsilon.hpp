@@ -174,6 +174,14 @@ class RealizableKEpsilon {
   // -x, +x, -y, +y, -z, +z), the right-hand sides and the diagonals.
   std::array<std::vector<double>, 6> k_coefficient_, eps_coefficient_;
   std::vector<double> k_rhs_, k_diagonal_, eps_rhs_, eps_diagonal_, gamma_k_, gamma_eps_;
+  // The assembly's terms of one face, computed once per face (area 0: the face joins no two
+  // open cells): per thread, the z faces below and above a plane and the y faces below and
+  // above a row.
+  struct FaceTerms {
+    double area = 0.0, flux = 0.0, k_gamma = 0.0, eps_gamma = 0.0, k_correction = 0.0,
+           eps_correction = 0.0;
+  };
+  std::vector<FaceTerms> face_terms_;
   std::size_t clipped_cells_ = 0;
 };
 
