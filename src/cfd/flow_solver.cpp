@@ -68,6 +68,7 @@ FlowSolver::FlowSolver(const FluidGrid& grid, const WallShape& wall, const Fluid
   normal_ = make_face_field(grid_);
   for (auto* v : {&rhs_, &wall_source_, &smooth_, &smooth_next_}) v->assign(n, 0.0);
   for (auto& v : edge_viscosity_) v.assign(n, 0.0);
+  inverse_viscosity_.assign(n, 1.0 / fluid_.air_viscosity);
   for (int d = 0; d < 3; ++d)
     wall_values_saved_[d].assign(ghosts_[d].size() + mirrors_[d].size(), 0.0);
   pressure_solver_ = std::make_unique<PressureSolver>(grid_, options_.pressure);
@@ -268,11 +269,20 @@ void FlowSolver::update_properties() {
       density_[c] = mixture_value(a, fluid_.slurry_density, fluid_.air_density);
       molecular_viscosity_[c] = mixture_value(a, fluid_.slurry_viscosity, fluid_.air_viscosity);
       viscosity_[c] = molecular_viscosity_[c] + (eddy ? (*eddy)[c] : 0.0);
+      inverse_viscosity_[c] = 1.0 / viscosity_[c];
       nu_max = std::max(nu_max, viscosity_[c] / density_[c]);
     }
   }
   nu_max_ = nu_max;
   extend_into_closed(viscosity_);
+  for (const std::vector<Extension>& list : extensions_) {
+    const auto n = static_cast<std::ptrdiff_t>(list.size());
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t x = 0; x < n; ++x) {
+      const std::size_t c = list[static_cast<std::size_t>(x)].cell;
+      inverse_viscosity_[c] = 1.0 / viscosity_[c];
+    }
+  }
   update_edge_viscosity();
   compute_curvature();
 }
@@ -287,8 +297,10 @@ void FlowSolver::update_edge_viscosity() {
   const auto edges_of = [&](std::size_t c) {
     for (int t = 0; t < 3; ++t) {
       const std::ptrdiff_t a = st.cell[(t + 1) % 3], b = st.cell[(t + 2) % 3];
-      edge_viscosity_[t][c] = edge_viscosity(viscosity_[c], viscosity_[c - a], viscosity_[c - b],
-                                             viscosity_[c - a - b]);
+      edge_viscosity_[t][c] =
+          edge_viscosity(viscosity_[c], viscosity_[c - a], viscosity_[c - b], viscosity_[c - a - b],
+                         inverse_viscosity_[c], inverse_viscosity_[c - a],
+                         inverse_viscosity_[c - b], inverse_viscosity_[c - a - b]);
     }
   };
   const auto runs = static_cast<std::ptrdiff_t>(open_rows_.size());

@@ -108,7 +108,8 @@ class FlowSolver {
 
   // Momentum exchange with a dispersed phase (the coupling's drag, docs/fluid.md): per face,
   // a coefficient beta >= 0 (kg m^-3 s^-1) and a velocity v; the fluid then feels
-  // beta (v - u) per unit volume, implicit in the new velocity (docs/coupling.md section 4, model A).
+  // beta (v - u) per unit volume, implicit in the new velocity (docs/coupling.md section 4, model
+  // A).
   void set_momentum_exchange(FaceField coefficient, FaceField velocity);
   void clear_momentum_exchange() { exchange_ = false; }
 
@@ -266,6 +267,9 @@ class FlowSolver {
   std::vector<double> rhs_, smooth_, smooth_next_;
   FaceField normal_;
   std::array<std::vector<double>, 3> edge_viscosity_;  // per cell, edges along x, y, z
+  // 1 / viscosity_ of the cells the edge means read (open cells and the closed cells extended
+  // from them; the others keep the reciprocal of their unchanged viscosity).
+  std::vector<double> inverse_viscosity_;
   std::vector<double> open_after_;
   std::array<std::vector<double>, 3> wall_values_saved_;
   double max_speed_ = 0.0, vof_rate_ = 0.0;  // of vof_flux_'s velocity

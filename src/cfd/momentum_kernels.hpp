@@ -42,6 +42,14 @@ inline double edge_viscosity(double a, double b, double c, double d) {
   return 4.0 / (1.0 / a + 1.0 / b + 1.0 / c + 1.0 / d);
 }
 
+// The same with the four reciprocals 1 / a ... 1 / d given (computed once per cell instead of
+// once per edge): the same value, bit for bit.
+inline double edge_viscosity(double a, double b, double c, double d, double inverse_a,
+                             double inverse_b, double inverse_c, double inverse_d) {
+  if (a <= 0.0 || b <= 0.0 || c <= 0.0 || d <= 0.0) return 0.0;
+  return 4.0 / (inverse_a + inverse_b + inverse_c + inverse_d);
+}
+
 // The force per unit volume at a face from gravity and surface tension in the balanced-force
 // form with p = p_rgh + rho g.x (Francois et al. 2006, J. Comput. Phys. 213:141):
 //   -(g.x_f) (rho_hi - rho_lo)/h + sigma kappa_f (alpha_hi - alpha_lo)/h.
