@@ -191,10 +191,15 @@ OutflowPeak scan_cells(const FluidGrid& grid, const OpenGeometry& geometry,
       const double a = (*alpha)[c];
       row_volume[static_cast<std::size_t>(row)].add(a * open);
       bool seed = a > 0.0 && a < 1.0;
-      if (!seed)
-        for_each_connected_face(
-            steps, geometry, band_cell(grid, i, j, k),
-            [&](int, std::size_t, std::size_t nb, double) { seed = seed || (*alpha)[nb] != a; });
+      // A neighbour of another alpha makes a seed if its face joins the two cells; the faces'
+      // apertures are read only for such neighbours (rare away from the interface).
+      for (int d = 0; d < 3 && !seed; ++d) {
+        const std::size_t step = steps.cell[d];
+        const std::size_t low_face = grid.face(d, i, j, k);
+        seed = ((*alpha)[c - step] != a && connects(geometry, d, low_face, c - step, c)) ||
+               ((*alpha)[c + step] != a &&
+                connects(geometry, d, low_face + steps.face[d], c, c + step));
+      }
       ws->seed[c] = seed ? 1 : 0;
     }
   }
@@ -237,10 +242,15 @@ void build_band(const FluidGrid& grid, const OpenGeometry& geometry, VofWorkspac
     for (int i = margin; i < grid.nx - margin; ++i) {
       const std::size_t c = grid.cell(i, j, k);
       bool in = ws.seed[c] != 0;
+      // A seed neighbour adds the cell if their face joins them (apertures read only then).
       if (!in && geometry.open[c] > 0.0)
-        for_each_connected_face(
-            steps, geometry, band_cell(grid, i, j, k),
-            [&](int, std::size_t, std::size_t nb, double) { in = in || ws.seed[nb] != 0; });
+        for (int d = 0; d < 3 && !in; ++d) {
+          const std::size_t step = steps.cell[d];
+          const std::size_t low_face = grid.face(d, i, j, k);
+          in = (ws.seed[c - step] != 0 && connects(geometry, d, low_face, c - step, c)) ||
+               (ws.seed[c + step] != 0 &&
+                connects(geometry, d, low_face + steps.face[d], c, c + step));
+        }
       ws.in_band[c] = in ? 1 : 0;
       n += in ? 1 : 0;
     }
