@@ -623,6 +623,8 @@ void FlowSolver::predict_momentum(double dt) {
       std::array<std::ptrdiff_t, 3> face_offset{};
       for (int e = 0; e < 3; ++e)
         face_offset[e] = static_cast<std::ptrdiff_t>(g.face(e, i0, j, k)) - first;
+      bool have_carry = false;
+      double carry_u = 0.0, carry_flux = 0.0, carry_stress = 0.0;
       for (std::size_t f = run.begin; f < run.end; ++f) {
         const int i = static_cast<int>(f - row_start);
         const std::size_t hi = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(f) +
@@ -631,11 +633,15 @@ void FlowSolver::predict_momentum(double dt) {
         double advection = 0.0, stress = 0.0, transport_divergence = 0.0;
         for (int e = 0; e < 3; ++e) {
           const std::ptrdiff_t se = st.face[d][e];
+          // Along x the -x side of this face's control volume is the +x side of the previous
+          // face's in the run: its transport velocity, flux and stress are carried over (the same
+          // values, bit for bit).
+          const bool carried = e == 0 && have_carry;
           // Transport velocities on the two e-sides of the face's control volume.
-          double u_plus, u_minus;
+          double u_plus, u_minus = carry_u;
           if (e == d) {
             u_plus = 0.5 * (ud[f] + ud[f + se]);
-            u_minus = 0.5 * (ud[f - se] + ud[f]);
+            if (!carried) u_minus = 0.5 * (ud[f - se] + ud[f]);
           } else {
             const std::vector<double>& ue = velocity_[e];
             const std::size_t fe_hi =  // +e face of cell hi
@@ -643,19 +649,23 @@ void FlowSolver::predict_momentum(double dt) {
                 st.face[e][e];
             const std::size_t fe_lo_cell = fe_hi - st.face[e][d];  // of cell lo
             u_plus = 0.5 * (ue[fe_hi] + ue[fe_lo_cell]);
-            u_minus = 0.5 * (ue[fe_hi - st.face[e][e]] + ue[fe_lo_cell - st.face[e][e]]);
+            if (!carried)
+              u_minus = 0.5 * (ue[fe_hi - st.face[e][e]] + ue[fe_lo_cell - st.face[e][e]]);
           }
-          const double value_plus =
-              upwind_limited_value(u_plus, ud[f - se], ud[f], ud[f + se], ud[f + 2 * se]);
-          const double value_minus =
-              upwind_limited_value(u_minus, ud[f - 2 * se], ud[f - se], ud[f], ud[f + se]);
-          advection += u_plus * value_plus - u_minus * value_minus;
+          const double flux_plus =
+              u_plus * upwind_limited_value(u_plus, ud[f - se], ud[f], ud[f + se], ud[f + 2 * se]);
+          const double flux_minus =
+              carried ? carry_flux
+                      : u_minus * upwind_limited_value(u_minus, ud[f - 2 * se], ud[f - se], ud[f],
+                                                       ud[f + se]);
+          advection += flux_plus - flux_minus;
           transport_divergence += u_plus - u_minus;
 
           // Viscous stress mu (du_d/dx_e + du_e/dx_d) on the two e-sides, times h.
+          double stress_plus, stress_minus = carry_stress;
           if (e == d) {
-            stress += 2.0 * viscosity_[hi] * (ud[f + se] - ud[f]) -
-                      2.0 * viscosity_[lo] * (ud[f] - ud[f - se]);
+            stress_plus = 2.0 * viscosity_[hi] * (ud[f + se] - ud[f]);
+            if (!carried) stress_minus = 2.0 * viscosity_[lo] * (ud[f] - ud[f - se]);
           } else {
             const std::vector<double>& ue = velocity_[e];
             const std::ptrdiff_t ce = st.cell[e];
@@ -665,13 +675,19 @@ void FlowSolver::predict_momentum(double dt) {
             const std::size_t fe_lo_cell = fe_hi - st.face[e][d];
             // The edges along the third axis on the +e and -e sides of the face.
             const std::vector<double>& edge = edge_viscosity_[3 - d - e];
-            const double mu_plus = edge[hi + ce], mu_minus = edge[hi];
-            const double shear_plus = (ud[f + se] - ud[f]) + (ue[fe_hi] - ue[fe_lo_cell]);
-            const double shear_minus =
-                (ud[f] - ud[f - se]) + (ue[fe_hi - st.face[e][e]] - ue[fe_lo_cell - st.face[e][e]]);
-            stress += mu_plus * shear_plus - mu_minus * shear_minus;
+            stress_plus = edge[hi + ce] * ((ud[f + se] - ud[f]) + (ue[fe_hi] - ue[fe_lo_cell]));
+            if (!carried)
+              stress_minus = edge[hi] * ((ud[f] - ud[f - se]) + (ue[fe_hi - st.face[e][e]] -
+                                                                 ue[fe_lo_cell - st.face[e][e]]));
+          }
+          stress += stress_plus - stress_minus;
+          if (e == 0) {
+            carry_u = u_plus;
+            carry_flux = flux_plus;
+            carry_stress = stress_plus;
           }
         }
+        have_carry = true;
         advection = (advection - ud[f] * transport_divergence) * inverse_h;
         const double rho_face = 0.5 * (density_[hi] + density_[lo]);
         // Gravity and surface tension act only through the jumps of rho and alpha across the
