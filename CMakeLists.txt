@@ -83,6 +83,10 @@ add_library(millsim_cfd ${millsim_cfd_sources})
 target_include_directories(millsim_cfd SYSTEM PUBLIC ${HYPRE_INCLUDE_DIR})
 target_link_libraries(millsim_cfd PUBLIC millsim_geometry ${HYPRE_LIBRARY} MPI::MPI_C
                       OpenMP::OpenMP_CXX)
+# For the host's instruction set (AVX2's three-operand forms: fewer instructions in the scalar
+# stencils), without contracting products into fused ones: the same roundings, the same bits as
+# the baseline build (docs/performance.md).
+target_compile_options(millsim_cfd PRIVATE ${MILLSIM_ARCH_FLAGS} -ffp-contract=off)
 
 # The coupling of charge and fluid: the only module that sees both dem/ and cfd/.
 file(GLOB millsim_coupling_sources CONFIGURE_DEPENDS src/coupling/*.cpp)
