@@ -34,9 +34,10 @@ if(MILLSIM_SANITIZE)
 endif()
 # The DEM's instruction set is chosen when the build is configured, for the host (AVX-512 or
 # AVX2 and FMA on this project's machines); -DMILLSIM_NATIVE=OFF gives the portable baseline
-# of the target (x86-64 or aarch64), which builds and passes the same tests. Only the DEM is
-# built this way for now: the fluid's round-off tests (k-epsilon's wall stress in solid-body
-# rotation, 1e-12) were set on the baseline build, whose rounding FMA changes.
+# of the target (x86-64 or aarch64), which builds and passes the same tests. The DEM uses FMA;
+# the fluid and the averagers are built for the host too but without contracted products
+# (-ffp-contract=off), so their roundings stay those of the baseline build, on which the
+# fluid's round-off tests (k-epsilon's wall stress in solid-body rotation, 1e-12) were set.
 # -DMILLSIM_NO_AVX512=ON keeps the host's instructions but AVX-512, which valgrind 3.19 cannot
 # run: the build that callgrind counts (docs/performance.md).
 option(MILLSIM_NO_AVX512 "With MILLSIM_NATIVE, leave out AVX-512 (for valgrind)" OFF)
@@ -90,6 +91,10 @@ target_link_libraries(millsim_hypre PRIVATE ${HYPRE_LIBRARY} MPI::MPI_C)
 add_dependencies(millsim_cfd millsim_hypre)
 target_compile_definitions(millsim_cfd PRIVATE
                            MILLSIM_HYPRE_PLUGIN="$<TARGET_FILE:millsim_hypre>")
+# For the host's instruction set (AVX2's three-operand forms: fewer instructions in the scalar
+# stencils), without contracting products into fused ones: the same roundings, the same bits as
+# the baseline build (docs/performance.md).
+target_compile_options(millsim_cfd PRIVATE ${MILLSIM_ARCH_FLAGS} -ffp-contract=off)
 
 # The coupling of charge and fluid: the only module that sees both dem/ and cfd/.
 file(GLOB millsim_coupling_sources CONFIGURE_DEPENDS src/coupling/*.cpp)
