@@ -68,7 +68,7 @@ target_link_libraries(millsim_geometry PUBLIC millsim_core)
 
 add_library(millsim_dem src/dem/particles.cpp src/dem/neighbour_list.cpp src/dem/insertion.cpp
             src/dem/pair_forces.cpp src/dem/wall_contacts.cpp src/dem/wall_forces.cpp
-            src/dem/dem_solver.cpp)
+            src/dem/dem_solver.cpp src/dem/wear.cpp)
 target_link_libraries(millsim_dem PUBLIC millsim_geometry OpenMP::OpenMP_CXX PRIVATE hwy::hwy)
 # The contact loops evaluate both sides of the sliding selects in every vector lane; without
 # masked instructions (AVX2) the compiler may do so only when no floating-point operation is

@@ -29,10 +29,10 @@ namespace millsim {
 
 namespace {
 
-// "MILLCKP2": the format since the liners' torques (2026-12-18); "MILLCKP1" was every earlier
-// layout, which this version cannot read.
-constexpr std::uint64_t checkpoint_magic = 0x32504b434c4c494dull;
-constexpr std::uint64_t older_checkpoint_magic = 0x31504b434c4c494dull;
+// "MILLCKP3": the format since the wear sums (2026-12-22); "MILLCKP2" (the liners' torques,
+// 2026-12-18) and "MILLCKP1" (every earlier layout) cannot be read by this version.
+constexpr std::uint64_t checkpoint_magic = 0x33504b434c4c494dull;
+constexpr std::uint64_t older_checkpoint_magics[] = {0x31504b434c4c494dull, 0x32504b434c4c494dull};
 
 // When things happen, in DEM step counts (exact and identical after a restart).
 struct Schedule {
@@ -118,6 +118,7 @@ DemSolver make_solver(const Case& c, Particles particles, std::vector<Liner> lin
   s.max_overlap_fraction = c.contact.max_overlap_fraction;
   DemSolver solver(s, std::move(particles), Mill(c.mill));
   solver.set_liners(std::move(liners));
+  if (c.wear.enabled) solver.enable_wear(c.wear);
   const TurningSchedule turning = turning_schedule(c);
   solver.set_mill_schedule(turning.start, turning.angular_velocity);
   return solver;
@@ -145,10 +146,11 @@ void load_checkpoint(RunState& r) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path.string() + ": no checkpoint to resume from");
   const auto magic = read_value<std::uint64_t>(in);
-  if (magic == older_checkpoint_magic)
-    throw std::runtime_error(path.string() +
-                             ": written by an older millsim (checkpoint format 1; this version "
-                             "reads format 2): run the case again from the start");
+  for (int format = 1; format <= 2; ++format)
+    if (magic == older_checkpoint_magics[format - 1])
+      throw std::runtime_error(path.string() + ": written by an older millsim (checkpoint format " +
+                               std::to_string(format) +
+                               "; this version reads format 3): run the case again from the start");
   if (magic != checkpoint_magic)
     throw std::runtime_error(path.string() + ": not a millsim checkpoint");
   if (read_value<std::uint64_t>(in) != case_hash(r.config))

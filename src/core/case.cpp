@@ -95,6 +95,30 @@ Schema build_schema() {
              "guard: stop when an overlap exceeds this fraction of the radius", 0.1,
              between(0.0, 0.5, false, true));
 
+  s.add_real("wear.hardness", "Pa",
+             "hardness H of the liner steel; giving it turns on the wear accounting of the DEM "
+             "(docs/model.md, \"Liner wear\"; liner steels: about 2e9-7e9 Pa, a Brinell number "
+             "times 9.81e6)",
+             std::nullopt, positive());
+  s.add_real("wear.archard_coefficient", "",
+             "k of Archard's sliding wear V = k W_shear / H, W_shear the friction work at the "
+             "wall contacts",
+             0.0, between(0.0, 1.0));
+  s.add_real("wear.impact_coefficient", "",
+             "k_i of the impact wear V = k_i E_n / H, E_n the normal impact energy 0.5 m* v_n^2 "
+             "of each new wall contact",
+             0.0, between(0.0, 1.0));
+  s.add_integer("wear.angle_bins",
+                "bins around the axis of the shell's and end plates' wear (mill frame)", 72,
+                between(1, 3600));
+  s.add_integer("wear.axial_bins",
+                "bins along the axis of the shell's and lifter bars' wear (radial bins of the "
+                "end plates')",
+                10, between(1, 1000));
+  s.add_integer("wear.face_bins",
+                "bins along a lifter bar's exposed section (leading face, top, trailing face)", 24,
+                between(1, 1000));
+
   s.add_real("time.end", "s", "end of the run (absolute time)", std::nullopt, positive());
   s.add_real("time.dem_step", "s", "DEM time step; give this or time.dem_step_rayleigh_fraction",
              std::nullopt, positive());
@@ -310,6 +334,35 @@ void read_liners(const CaseFile& f, Case& c) {
                " [[mill.liner]] tables for model = \"dem\" (each liner's torque is summed apart)");
 }
 
+// The [wear] keys: on when wear.hardness is given, which then needs a coefficient above zero
+// (a resolved case without wear carries the coefficients' defaults, zero).
+void read_wear(const CaseFile& f, Case& c) {
+  WearSpec& w = c.wear;
+  w.archard_coefficient = f.real("wear.archard_coefficient");
+  w.impact_coefficient = f.real("wear.impact_coefficient");
+  w.angle_bins = static_cast<int>(f.integer("wear.angle_bins"));
+  w.axial_bins = static_cast<int>(f.integer("wear.axial_bins"));
+  w.face_bins = static_cast<int>(f.integer("wear.face_bins"));
+  w.enabled = f.has("wear.hardness");
+  if (!w.enabled) {
+    if (w.archard_coefficient > 0.0)
+      f.fail("wear.hardness", "a hardness (Pa) with wear.archard_coefficient");
+    if (w.impact_coefficient > 0.0)
+      f.fail("wear.hardness", "a hardness (Pa) with wear.impact_coefficient");
+    return;
+  }
+  w.hardness = f.real("wear.hardness");
+  if (!(w.hardness >= 1e7 && w.hardness <= 1e11))
+    f.fail("wear.hardness",
+           "a hardness in Pa in [1e7, 1e11] (liner steels: about 2e9-7e9 Pa; a Brinell number "
+           "times 9.81e6)");
+  if (!model_has_particles(c.model))
+    f.fail("wear.hardness", "no [wear] with model = \"vof\" (wear is the DEM's wall contacts)");
+  if (w.archard_coefficient == 0.0 && w.impact_coefficient == 0.0)
+    f.fail("wear.archard_coefficient",
+           "a coefficient above 0 here or in wear.impact_coefficient (wear.hardness is given)");
+}
+
 Case build_case(const CaseFile& f) {
   Case c;
   c.model = f.string("model");
@@ -445,6 +498,8 @@ Case build_case(const CaseFile& f) {
                 : model_has_particles(c.model) ? p.diameter
                                                : c.fluid.cell_size;
   if (a.cell_size > 0.25 * m.radius) f.fail("average.cell_size", "a cell size below R/4");
+
+  read_wear(f, c);
 
   c.neighbour.skin = f.real("neighbour.skin");
   c.neighbour.sort_every = static_cast<int>(f.integer("neighbour.sort_every"));

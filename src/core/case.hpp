@@ -110,6 +110,17 @@ struct FluidSpec {
   double min_open_fraction = 0.3;     // smaller cut cells are closed
 };
 
+// Liner wear of the DEM's wall contacts (docs/model.md, "Liner wear").
+struct WearSpec {
+  bool enabled = false;              // wear.hardness given
+  double hardness = 0.0;             // Pa
+  double archard_coefficient = 0.0;  // k: V = k W_shear / H
+  double impact_coefficient = 0.0;   // k_i: V = k_i E_n / H
+  int angle_bins = 72;               // shell and end plates, about the axis
+  int axial_bins = 10;               // shell and bars along z; end plates along the radius
+  int face_bins = 24;                // along a bar's exposed section
+};
+
 // Which parts of the physics a model runs.
 inline bool model_has_particles(const std::string& model) {
   return model != "vof";
@@ -135,6 +146,7 @@ struct Case {
   FluidSpec fluid;
   CouplingSpec coupling;
   OutputSpec output;
+  WearSpec wear;
   std::string resolved_toml;  // the whole input with defaults, for DIR/case.toml
 };
 

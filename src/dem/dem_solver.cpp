@@ -72,6 +72,11 @@ void DemSolver::set_liners(std::vector<Liner> liners) {
   forces_ready_ = false;
 }
 
+void DemSolver::enable_wear(const WearSpec &spec) {
+  if (!mill_) throw std::invalid_argument("DemSolver: wear needs a mill");
+  wear_ = WearMap(spec, *mill_, liners_.meshes);
+}
+
 void DemSolver::set_fluid_forces(const std::vector<Vec3> &forces) {
   Vec3Array &f = particles_.fluid_force;
   f.resize(forces.size());
@@ -339,9 +344,9 @@ void DemSolver::pair_forces() {
 }
 
 void DemSolver::wall_forces() {
-  const WallOutcome out =
-      wall_stage_.run(settings_.wall_law, settings_.time_step, uniform_material_, particles_,
-                      walls_, mill(), liners_, planes_, record_impacts_, thread_spectrum_);
+  const WallOutcome out = wall_stage_.run(
+      settings_.wall_law, settings_.time_step, uniform_material_, particles_, walls_, mill(),
+      liners_, planes_, record_impacts_, thread_spectrum_, wear_.enabled() ? &wear_ : nullptr);
   wall_torque_.shell = out.torque[torque_shell];
   wall_torque_.ends = out.torque[torque_ends];
   wall_torque_.lifters = out.torque[torque_lifters];
@@ -453,6 +458,7 @@ void DemSolver::save(std::ostream &out) const {
   write_vector(out, s.counts[1]);
   write_value(out, wall_torque_);
   write_value(out, wall_force_);
+  wear_.save(out);
 }
 
 void DemSolver::load(std::istream &in) {
@@ -491,6 +497,7 @@ void DemSolver::load(std::istream &in) {
   read_vector(in, spectrum_.counts[1]);
   wall_torque_ = read_value<WallTorque>(in);
   wall_force_ = read_value<Vec3>(in);
+  wear_.load(in);
   thread_spectrum_.clear();
   pairs_ = PairStage{};
   check_uniform_material();

@@ -93,6 +93,10 @@ class DemSolver {
   Vec3 wall_force() const { return wall_force_; }  // force of the charge on all walls, N
 
   void set_impact_recording(bool on) { record_impacts_ = on; }
+  // Liner wear (dem/wear.hpp): while impacts are recorded, the wall contacts' friction work and
+  // impact energy are summed per cell of the mill's surfaces. Needs a mill; after set_liners.
+  void enable_wear(const WearSpec& spec);
+  const WearMap& wear() const { return wear_; }
   CollisionSpectrum collision_spectrum() const;  // counts since recording started
   std::size_t touching_pairs() const { return neighbours_.touching_count(); }
 
@@ -137,6 +141,7 @@ class DemSolver {
   Vec3 wall_force_;
   std::vector<CollisionSpectrum> thread_spectrum_;
   CollisionSpectrum spectrum_;
+  WearMap wear_;
 
   StageTimers timers_;
   int stage_neighbours_, stage_pairs_, stage_walls_, stage_integrate_;

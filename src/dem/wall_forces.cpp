@@ -105,7 +105,10 @@ void find_hits(const View& v, WallContacts& walls, std::size_t c_begin, std::siz
         HitBuffer found;
         const int n = liners.meshes[l].contacts(centre, r, mill->angle(), mill->angular_velocity(),
                                                 liner_first + static_cast<int>(l), found.hit, room);
-        for (int h = 0; h < n; ++h) add(found.hit[h]);
+        for (int h = 0; h < n; ++h) {
+          add(found.hit[h]);
+          hits.facet[hits.count - 1] = found.hit[h].facet;
+        }
       }
     }
     for (std::size_t w = 0; w < planes.size() && hits.count - first < max_wall_hits; ++w)
@@ -183,6 +186,8 @@ void contact_law(const LawLanes<V>& law, const View& v, WallHitList& hits) {
     hn::StoreU(hz, d, hits.hz + q);
     const V normal_speed = rvx * nx + rvy * ny + rvz * nz;
     hn::StoreU(half * m * normal_speed * normal_speed, d, hits.energy + q);
+    // F_t is tangential, so F_t . v = F_t . v_t.
+    hn::StoreU(hn::Abs(ftx * rvx + fty * rvy + ftz * rvz), d, hits.shear_power + q);
     hn::StoreU(overlap * (Uniform ? inverse_r0 : one / r), d, hits.relative_overlap + q);
   }
 }
@@ -203,16 +208,24 @@ static_assert(max_lanes <= WallHitList::padding, "a vector of hits must fit the 
 
 void WallStage::prepare(int threads) {
   hits_.resize(threads);
+  wear_records_.resize(threads);
 }
 
 namespace {
+
+// Where pass 3 records wear: a map (null: no wear this step), the step and the thread's list.
+struct WearSink {
+  const WearMap* map = nullptr;
+  double dt = 0.0;
+  std::vector<WearRecord>* records = nullptr;
+};
 
 // Passes 1-3 over the blocks of candidates this thread is given.
 template <bool Uniform, bool Rolling>
 void blocks_forces(const LawLanes<V>& law, const View& v, WallContacts& walls, const Mill* mill,
                    const MillLiners& liners, const std::vector<PlaneWall>& planes, bool record,
-                   CollisionSpectrum& spectrum, WallHitList& hits, std::size_t block,
-                   std::array<double, wall_torque_classes>& torque, Vec3& force,
+                   CollisionSpectrum& spectrum, const WearSink& wear, WallHitList& hits,
+                   std::size_t block, std::array<double, wall_torque_classes>& torque, Vec3& force,
                    double& worst_overlap) {
   const std::size_t c_begin = block * wall_block,
                     c_end = std::min(walls.size(), (block + 1) * wall_block);
@@ -254,6 +267,13 @@ void blocks_forces(const LawLanes<V>& law, const View& v, WallContacts& walls, c
     stz += hits.tz[q];
     history[hits.slot[q]] = Vec3{hits.hx[q], hits.hy[q], hits.hz[q]};
     if (record && hits.fresh[q]) spectrum.record(CollisionSpectrum::particle_wall, hits.energy[q]);
+    if (wear.map) {
+      const Vec3 point = mill->to_mill_frame({hits.px[q], hits.py[q], hits.pz[q]});
+      const int cell = wear.map->cell(hits.part[q], point, hits.facet[q]);
+      if (cell >= 0)
+        wear.records->push_back(
+            {cell, hits.shear_power[q] * wear.dt, hits.fresh[q] ? hits.energy[q] : 0.0});
+    }
     torque[hits.torque[q]] += hits.wall_torque_z[q];
     force.x -= f_x;
     force.y -= f_y;
@@ -273,7 +293,7 @@ void blocks_forces(const LawLanes<V>& law, const View& v, WallContacts& walls, c
 WallOutcome WallStage::run(const ContactLaw& law, double dt, bool uniform, Particles& p,
                            WallContacts& walls, const Mill* mill, const MillLiners& liners,
                            const std::vector<PlaneWall>& planes, bool record,
-                           std::vector<CollisionSpectrum>& spectra) {
+                           std::vector<CollisionSpectrum>& spectra, WearMap* wear) {
   const View v{p.position.x.data(),
                p.position.y.data(),
                p.position.z.data(),
@@ -303,11 +323,18 @@ WallOutcome WallStage::run(const ContactLaw& law, double dt, bool uniform, Parti
 #pragma omp parallel num_threads(threads()) reduction(max : worst_overlap)
   {
     const int t = omp_get_thread_num();
+    const WearSink sink{record && mill ? wear : nullptr, dt, &wear_records_[t]};
+    wear_records_[t].clear();
+    // A static schedule: thread t takes the t-th run of consecutive blocks, so the records
+    // added in thread order below are in block order whatever the thread count.
 #pragma omp for schedule(static)
     for (std::size_t block = 0; block < blocks; ++block)
-      forces(lanes, v, walls, mill, liners, planes, record, spectra[t], hits_[t], block,
+      forces(lanes, v, walls, mill, liners, planes, record, spectra[t], sink, hits_[t], block,
              sums_[block].torque, sums_[block].force, worst_overlap);
   }
+  if (record && mill && wear)
+    for (const std::vector<WearRecord>& records : wear_records_)
+      for (const WearRecord& r : records) wear->add(r);
   WallOutcome out;
   for (const BlockSums& s : sums_) {
     for (int k = 0; k < wall_torque_classes; ++k) out.torque[k] += s.torque[k];

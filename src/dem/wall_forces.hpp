@@ -29,6 +29,7 @@
 #include "dem/contact_kernels.hpp"
 #include "dem/particles.hpp"
 #include "dem/wall_contacts.hpp"
+#include "dem/wear.hpp"
 #include "geometry/liner.hpp"
 #include "geometry/mill.hpp"
 
@@ -62,6 +63,7 @@ struct WallHitList {
   std::int64_t slot[capacity];                      // index into WallContacts::part and ::history
   std::int32_t part[capacity];                      // wall part (lifters, liners, planes on)
   std::int32_t torque[capacity];                    // WallTorqueClass of the part
+  std::int32_t facet[capacity];                     // a liner's facet (for the wear cells)
   std::uint8_t fresh[capacity];                     // a contact that begins now
   double overlap[capacity];                         // m
   double nx[capacity], ny[capacity], nz[capacity];  // unit normal from the wall into the ball
@@ -74,6 +76,7 @@ struct WallHitList {
   double tx[capacity], ty[capacity], tz[capacity];  // torque on the ball
   double wall_torque_z[capacity];                   // reaction torque about +z on the wall part
   double energy[capacity];            // 0.5 m* v_n^2, for the spectrum of new contacts
+  double shear_power[capacity];       // |F_t . v_t|, W: the friction work's rate (wear)
   double relative_overlap[capacity];  // overlap / radius, for the guard
 
   // Appends a hit's geometry; pass 1 then fills its slot, `fresh` and spring (`slot` holds
@@ -84,6 +87,7 @@ struct WallHitList {
     slot[q] = candidate_slot;
     part[q] = hit.part;
     torque[q] = torque_class;
+    facet[q] = -1;  // set by the liners' loop
     overlap[q] = hit.overlap;
     nx[q] = hit.normal.x, ny[q] = hit.normal.y, nz[q] = hit.normal.z;
     px[q] = hit.point.x, py[q] = hit.point.y, pz[q] = hit.point.z;
@@ -109,11 +113,12 @@ class WallStage {
 
   // Adds the wall contacts' forces and torques to p.force and p.torque, updates the
   // candidates' slots and springs, and records new contacts in `spectra` (one per thread)
-  // when `record`. `uniform`: all balls have radius p.radius[0] and mass p.mass[0]. Liners
-  // need the mill (its angle and speed).
+  // when `record`, and then too every contact's friction work and impact energy in `wear`
+  // when one is given (dem/wear.hpp). `uniform`: all balls have radius p.radius[0] and mass
+  // p.mass[0]. Liners and wear need the mill (its angle and speed).
   WallOutcome run(const ContactLaw& law, double dt, bool uniform, Particles& p, WallContacts& walls,
                   const Mill* mill, const MillLiners& liners, const std::vector<PlaneWall>& planes,
-                  bool record, std::vector<CollisionSpectrum>& spectra);
+                  bool record, std::vector<CollisionSpectrum>& spectra, WearMap* wear = nullptr);
 
  private:
   struct BlockSums {  // one block's reaction torques and force
@@ -122,6 +127,7 @@ class WallStage {
   };
   std::vector<WallHitList> hits_;  // one per thread (about 90 kB each, on the heap)
   std::vector<BlockSums> sums_;    // one per block of candidates
+  std::vector<std::vector<WearRecord>> wear_records_;  // one per thread, added in thread order
 };
 
 }  // namespace millsim

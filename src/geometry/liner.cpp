@@ -171,6 +171,7 @@ int Liner::contacts(const Vec3& centre, double radius, double angle, double omeg
   for (int k = 0; k < n; ++k) {
     WallHit& h = hits[k];
     h.part = part;
+    h.facet = found[k].facet;
     h.overlap = found[k].overlap;
     h.normal = to_lab(found[k].normal);
     h.point = to_lab(found[k].point);

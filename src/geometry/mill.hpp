@@ -22,6 +22,7 @@ enum WallPartKind : int { shell_part = 0, low_end_part = 1, high_end_part = 2, l
 // Plain data without initialisers: arrays of hits live on the stack of a hot loop.
 struct WallHit {
   int part;
+  int facet;  // a liner's facet (MeshContact::facet); not set by the analytic parts
   double overlap;
   Vec3 normal;
   Vec3 point;

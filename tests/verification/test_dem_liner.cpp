@@ -130,21 +130,6 @@ TEST(DemLiner, StlBarsGiveTheAnalyticBarsForces) {
   EXPECT_LT(worst_torque, 1e-8) << "reference: the analytic bars' torque";
 }
 
-// A flat liner in the plane y = plane_y, facing +y (the charge side): a 6 x 6 grid of squares
-// of side `cell` around x = z = 0, each cut along a diagonal, so that the interior vertices
-// are shared by six facets.
-std::vector<Triangle> flat_liner(double plane_y, double cell) {
-  std::vector<Triangle> facets;
-  const auto p = [&](int i, int k) { return Vec3{cell * i, plane_y, cell * k}; };
-  for (int i = -3; i < 3; ++i)
-    for (int k = -3; k < 3; ++k) {
-      // (z, x) order: (p(i, k+1) - p(i, k)) x (p(i+1, k) - p(i, k)) = +y.
-      facets.push_back({p(i, k), p(i, k + 1), p(i + 1, k)});
-      facets.push_back({p(i + 1, k), p(i, k + 1), p(i + 1, k + 1)});
-    }
-  return facets;
-}
-
 TEST(DemLiner, BallOnALinerEdgeOrVertexFeelsThePlane) {
   ThreadCount threads(1);
   const double d = 0.005, r = 0.5 * d, plane_y = -0.1, cell = 0.004, overlap = 1e-5;

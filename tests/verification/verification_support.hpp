@@ -17,6 +17,7 @@
 #include "dem/insertion.hpp"
 #include "dem/particles.hpp"
 #include "geometry/mill.hpp"
+#include "geometry/triangle_mesh.hpp"
 
 namespace millsim::verification {
 
@@ -42,6 +43,21 @@ class ThreadCount {
  private:
   int previous_;
 };
+
+// A flat liner in the plane y = plane_y, facing +y (the charge side): a 6 x 6 grid of squares
+// of side `cell` around x = z = 0, each cut along a diagonal, so that the interior vertices
+// are shared by six facets.
+inline std::vector<Triangle> flat_liner(double plane_y, double cell) {
+  std::vector<Triangle> facets;
+  const auto p = [&](int i, int k) { return Vec3{cell * i, plane_y, cell * k}; };
+  for (int i = -3; i < 3; ++i)
+    for (int k = -3; k < 3; ++k) {
+      // (z, x) order: (p(i, k+1) - p(i, k)) x (p(i+1, k) - p(i, k)) = +y.
+      facets.push_back({p(i, k), p(i, k + 1), p(i + 1, k)});
+      facets.push_back({p(i + 1, k), p(i, k + 1), p(i + 1, k + 1)});
+    }
+  return facets;
+}
 
 // Settings with the same material for particles and walls.
 inline DemSettings make_settings(double dt, Vec3 gravity, double youngs, double restitution,
