@@ -95,7 +95,7 @@ target_link_libraries(millsim_analysis PUBLIC millsim_dem millsim_cfd)
 # without contracting products into fused ones (the same roundings as the baseline build).
 target_compile_options(millsim_analysis PRIVATE ${MILLSIM_ARCH_FLAGS} -ffp-contract=off)
 
-add_library(millsim_io src/io/output_files.cpp src/io/vtk_writer.cpp)
+add_library(millsim_io src/io/output_files.cpp src/io/vtk_writer.cpp src/io/wear_output.cpp)
 target_link_libraries(millsim_io PUBLIC millsim_analysis nlohmann_json::nlohmann_json)
 
 file(GLOB millsim_app_sources CONFIGURE_DEPENDS src/app/*_run.cpp src/app/time_loop.cpp)

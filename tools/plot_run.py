@@ -9,6 +9,7 @@ Reads (all relative to RUN_DIR):
   profiles/tangential_velocity.csv optional
   spectra/collision_energy.csv     optional
   profiles/shell_solid_fraction.csv optional
+  profiles/lifter_wear_profile.csv optional (runs with [wear]): lifter_wear_profile.png
 
 Writes RUN_DIR/plots/*.png (150 dpi) and prints one line per figure written.
 Empty CSV cells mean "undefined" and are read as NaN; missing columns are
@@ -566,6 +567,36 @@ def plot_shell(table, summary, out_path):
         save(fig, out_path)
 
 
+def plot_wear_profile(path, summary, out_path):
+    """Wear depth rate against the height above the shell on the lifters' faces."""
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    lines = {}
+    for r in rows:
+        try:
+            h = float(r["height_m"]) * 1e3
+            d = float(r["wear_depth_rate_mm_per_1000h"])
+        except (KeyError, ValueError):
+            continue
+        lines.setdefault((r.get("part", "?"), r.get("face", "?")), []).append((h, d))
+    if not lines:
+        raise Unusable("no profile rows")
+    with plt.rc_context(STYLE):
+        fig, ax = plt.subplots(figsize=(5.2, 3.4))
+        for (part, face), pts in sorted(lines.items()):
+            pts.sort()
+            ax.plot([p[1] for p in pts], [p[0] for p in pts],
+                    "-o" if face == "leading" else "--s", ms=3,
+                    label="%s, %s face" % (part, face))
+        ax.set_xlabel("wear depth rate (mm per 1000 h)")
+        ax.set_ylabel("height above the shell (mm)")
+        ax.set_xlim(left=0)
+        ax.set_ylim(bottom=0)
+        ax.set_title("Lifter face wear" + title_suffix(summary), loc="left")
+        ax.legend(frameon=False)
+        save(fig, out_path)
+
+
 # --------------------------------------------------------------------------
 # Driver
 # --------------------------------------------------------------------------
@@ -648,6 +679,12 @@ def main(argv):
                   os.path.join(plots, "collision_energy_spectrum.png"))
         _optional("shell", os.path.join(run, "profiles", "shell_solid_fraction.csv"),
                   plot_shell, summary, os.path.join(plots, "shell_solid_fraction.png"))
+    wear = os.path.join(run, "profiles", "lifter_wear_profile.csv")
+    if os.path.isfile(wear):  # only runs with [wear] have it
+        try:
+            plot_wear_profile(wear, summary, os.path.join(plots, "lifter_wear_profile.png"))
+        except Exception as e:
+            warn("skipping lifter_wear_profile.png: %s: %s: %s" % (wear, type(e).__name__, e))
     return 0
 
 

@@ -2,7 +2,7 @@
 # Self-test for tools/plot_run.py.
 #
 # Builds synthetic run directories under a mktemp dir and checks that
-#   1. a complete run gives all five PNGs (valid PNG files, no temp files left),
+#   1. a complete run gives all six PNGs (the lifter wear profile of a run with [wear] too) (valid PNG files, no temp files left),
 #   2. a sparse run (summary values null, slurry column empty, optional files
 #      missing or empty) still gives the solid-fraction map and exits 0,
 #   3. a run without fields/transverse.csv exits 1 naming that file.
@@ -59,7 +59,7 @@ def write_csv(path, header, rows):
         f.write(",".join(header) + "\n")
         for r in rows:
             f.write(",".join("" if (v is None or (isinstance(v, float) and math.isnan(v)))
-                             else "%.6g" % v for v in r) + "\n")
+                             else v if isinstance(v, str) else "%.6g" % v for v in r) + "\n")
 
 def field_value(x, y):
     p = np.array([x, y])
@@ -113,6 +113,13 @@ for si in s:
         tv.append([si, np.dot([vx, vy], t), np.dot([fvx, fvy], t) if sl > 0.1 else None])
 write_csv(os.path.join(full, "profiles", "tangential_velocity.csv"),
           ["s_m", "particle_vt_m_s", "fluid_vt_m_s"], tv)
+
+write_csv(os.path.join(full, "profiles", "lifter_wear_profile.csv"),
+          ["part", "face", "height_m", "area_m2", "shear_work_rate_W", "impact_energy_rate_W",
+           "wear_depth_rate_mm_per_1000h"],
+          [[part, face, h, 1e-4, 0.1, 0.01, d * (1.0 + h / 0.015)]
+           for part, d in (("lifter_bars", 2e-4), ("lifters", 3e-4))
+           for face in ("leading", "trailing") for h in (0.002, 0.006, 0.010, 0.014)])
 
 edges = np.logspace(-7, -1, 31)
 lo, hi = edges[:-1], edges[1:]
@@ -185,14 +192,14 @@ out=$("$PY" "$PLOT" "$FULL" 2>"$WORK/full.err"); rc=$?
 echo "$out"
 [ $rc -eq 0 ] || { echo "FAIL: full run exited $rc"; cat "$WORK/full.err"; fail=1; }
 for f in solid_fraction_map slurry_fraction_map tangential_velocity \
-         collision_energy_spectrum shell_solid_fraction; do
+         collision_energy_spectrum shell_solid_fraction lifter_wear_profile; do
     if ! is_png "$FULL/plots/$f.png"; then
         echo "FAIL: missing or invalid $f.png"; fail=1
     fi
     grep -q "plots/$f.png" <<<"$out" || { echo "FAIL: $f.png not reported"; fail=1; }
 done
 n=$(grep -c . <<<"$out")
-[ "$n" -eq 5 ] || { echo "FAIL: expected 5 output lines, got $n"; fail=1; }
+[ "$n" -eq 6 ] || { echo "FAIL: expected 6 output lines, got $n"; fail=1; }
 if ls -A "$FULL/plots" | grep -q '\.tmp$'; then echo "FAIL: temp file left"; fail=1; fi
 
 # 2. sparse run

@@ -22,6 +22,7 @@
 #include "dem/insertion.hpp"
 #include "io/output_files.hpp"
 #include "io/vtk_writer.hpp"
+#include "io/wear_output.hpp"
 
 namespace fs = std::filesystem;
 
@@ -221,6 +222,9 @@ void write_summary(const RunState& r, const ChargeSummary& s, double wall_time) 
   }
   j["torque_by_liner_Nm"] = liner_torque;
   j["power_by_liner_W"] = liner_power;
+  const WearMap& wear = r.solver.wear();
+  j["wear"] = wear.enabled() ? wear_summary(wear, std::max(r.solver.time() - average_t0, 0.0))
+                             : nlohmann::json(nullptr);
   j["bulk_solid_fraction"] = optional_json(s.bulk_solid_fraction);
   j["shoulder_angle_deg"] = optional_json(s.shoulder_angle_deg);
   j["toe_angle_deg"] = optional_json(s.toe_angle_deg);
@@ -271,6 +275,8 @@ void write_result_files(const RunState& r, double wall_time) {
   const double window = r.solver.time() - r.schedule.average_step * r.schedule.dt;
   write_text_atomic((r.dir / "spectra" / "collision_energy.csv").string(),
                     collision_energy_csv(r.solver.collision_spectrum(), std::max(window, 0.0)));
+  if (r.solver.wear().enabled())
+    write_wear_files(r.dir, r.solver.wear(), r.solver.liners(), std::max(window, 0.0));
   write_summary(r, s, wall_time);
 }
 

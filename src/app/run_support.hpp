@@ -83,8 +83,9 @@ inline nlohmann::json optional_json(const std::optional<double>& v) {
 }
 
 // Everything millsim writes in an output folder (removed by --force, nothing else is).
-inline constexpr const char* result_entries[] = {
-    "summary.json", "case.toml", "fields", "profiles", "spectra", "vtk", "plots", "checkpoint"};
+inline constexpr const char* result_entries[] = {"summary.json", "case.toml",  "fields",
+                                                 "profiles",     "spectra",    "vtk",
+                                                 "plots",        "checkpoint", "wear"};
 
 // VTK frames written so far: (simulated time, file name), for the .pvd series.
 using FrameList = std::vector<std::pair<double, std::string>>;

@@ -46,14 +46,16 @@ std::vector<double> flatten(const Array& v) {
 
 std::string polydata(std::size_t points, std::size_t verts, std::size_t polys,
                      const std::string& point_data, const std::string& points_xml,
-                     const std::string& cells_xml, const AppendedData& data) {
+                     const std::string& cells_xml, const AppendedData& data,
+                     const std::string& cell_data = "") {
   std::ostringstream os;
   os << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" "
         "byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<PolyData>\n<Piece "
         "NumberOfPoints=\""
      << points << "\" NumberOfVerts=\"" << verts << "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
      << "NumberOfPolys=\"" << polys << "\">\n<PointData>\n"
-     << point_data << "</PointData>\n<Points>\n"
+     << point_data << "</PointData>\n"
+     << (cell_data.empty() ? "" : "<CellData>\n" + cell_data + "</CellData>\n") << "<Points>\n"
      << points_xml << "</Points>\n"
      << cells_xml << "</Piece>\n</PolyData>\n<AppendedData encoding=\"raw\">\n_" << data.blob()
      << "\n</AppendedData>\n</VTKFile>\n";
@@ -132,8 +134,12 @@ void write_particles_vtp(const std::string& path, const Particles& p) {
   write_text_atomic(path, polydata(p.size(), p.size(), 0, point_data, points, cells, data));
 }
 
-void write_surface_vtp(const std::string& path, const SurfaceMesh& mesh) {
+void write_surface_vtp(const std::string& path, const SurfaceMesh& mesh,
+                       const std::vector<ImageArray>& cell_arrays) {
   AppendedData data;
+  std::string cell_data;
+  for (const ImageArray& a : cell_arrays)
+    cell_data += data.add(a.name, "Float64", a.components, *a.values);
   const std::string points = data.add("Points", "Float64", 3, flatten(mesh.points));
   std::vector<std::int64_t> connectivity, offsets;
   for (const auto& t : mesh.triangles) {
@@ -144,8 +150,8 @@ void write_surface_vtp(const std::string& path, const SurfaceMesh& mesh) {
   cells += data.add("connectivity", "Int64", 1, connectivity);
   cells += data.add("offsets", "Int64", 1, offsets);
   cells += "</Polys>\n";
-  write_text_atomic(
-      path, polydata(mesh.points.size(), 0, mesh.triangles.size(), "", points, cells, data));
+  write_text_atomic(path, polydata(mesh.points.size(), 0, mesh.triangles.size(), "", points, cells,
+                                   data, cell_data));
 }
 
 void write_pvd(const std::string& path,

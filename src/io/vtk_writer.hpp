@@ -13,14 +13,17 @@
 namespace millsim {
 
 void write_particles_vtp(const std::string& path, const Particles& particles);
-void write_surface_vtp(const std::string& path, const SurfaceMesh& mesh);
-// entries: (time, file name relative to the .pvd)
-// A uniform grid of cells (VTK ImageData, .vti) with cell arrays of 1 or 3 components.
+// Cell arrays of a grid or surface: 1 or 3 components per cell.
 struct ImageArray {
   std::string name;
   int components;
   const std::vector<double>* values;  // components x cells, x fastest
 };
+
+// A triangulated surface, with optional cell data (one value per triangle and array).
+void write_surface_vtp(const std::string& path, const SurfaceMesh& mesh,
+                       const std::vector<ImageArray>& cell_arrays = {});
+// A uniform grid of cells (VTK ImageData, .vti) with cell arrays.
 void write_image_vti(const std::string& path, const std::array<int, 3>& cells, const Vec3& origin,
                      double spacing, const std::vector<ImageArray>& arrays);
 
@@ -30,6 +33,7 @@ void write_turned_grid_vts(const std::string& path, const std::array<int, 3>& ce
                            const Vec3& origin, double spacing, double angle,
                            const std::vector<ImageArray>& arrays);
 
+// entries: (time, file name relative to the .pvd)
 void write_pvd(const std::string& path, const std::vector<std::pair<double, std::string>>& entries);
 
 }  // namespace millsim

@@ -11,9 +11,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "cli_support.hpp"
 
@@ -100,10 +105,78 @@ TEST(CliLiner, StlBarsRunLikeTheAnalyticBarsResumeAndRefuseAChangedMesh) {
   EXPECT_EQ(sa["power_W"], sb["power_W"]);
 }
 
+// One Float64 cell array of a VTK PolyData file written by vtk_writer (raw appended data).
+std::vector<double> vtp_cell_array(const std::string& vtp, const std::string& name) {
+  const std::size_t tag = vtp.find("Name=\"" + name + "\"");
+  if (tag == std::string::npos) return {};
+  const std::size_t at = vtp.find("offset=\"", tag) + 8;
+  const std::size_t offset = std::stoull(vtp.substr(at, vtp.find('"', at) - at));
+  const std::size_t blob = vtp.find("<AppendedData encoding=\"raw\">\n_") + 31 + offset;
+  std::uint64_t bytes = 0;
+  std::memcpy(&bytes, vtp.data() + blob, sizeof bytes);
+  std::vector<double> values(bytes / sizeof(double));
+  std::memcpy(values.data(), vtp.data() + blob + sizeof bytes, bytes);
+  return values;
+}
+
+// The per-part sums of a column of wear/cells.csv, in the file's order.
+std::map<std::string, double> part_sums(const std::string& csv, int column) {
+  std::map<std::string, double> sums;
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::string part, field;
+    std::getline(fields, part, ',');
+    for (int k = 1; k <= column; ++k) std::getline(fields, field, ',');
+    sums[part] += std::stod(field);
+  }
+  return sums;
+}
+
+// The wear outputs of a run of the quick liner case (its [wear] table): the summary's part
+// figures equal the sums of wear/cells.csv (relative 1e-12: the same sums, printed to 17
+// digits) and, for the liner, of its facets' cell data in wear/lifters.vtp; the liner's depth
+// rates and face profile are there.
+void expect_consistent_wear(const fs::path& dir) {
+  const auto w = summary(dir)["wear"];
+  ASSERT_TRUE(w.is_object()) << "summary.json has no wear";
+  const std::string csv = slurp(dir / "wear" / "cells.csv");
+  const auto shear = part_sums(csv, 9), impact = part_sums(csv, 10);
+  for (const char* part : {"shell", "low_end", "high_end", "lifters"}) {
+    ASSERT_TRUE(w["by_part"].contains(part)) << part;
+    const double s = w["by_part"][part]["shear_work_rate_W"];
+    const double e = w["by_part"][part]["impact_energy_rate_W"];
+    EXPECT_NEAR(shear.at(part), s, 1e-12 * s) << part << ": reference the cells' sum";
+    EXPECT_NEAR(impact.at(part), e, 1e-12 * e) << part << ": reference the cells' sum";
+  }
+  const std::string vtp = slurp(dir / "wear" / "lifters.vtp");
+  const std::vector<double> facets = vtp_cell_array(vtp, "shear_work_rate_W");
+  ASSERT_EQ(facets.size(), 96u) << "one value per facet of lifters8.stl";
+  double facet_sum = 0.0;
+  for (const double f : facets) facet_sum += f;
+  const double liner = w["by_part"]["lifters"]["shear_work_rate_W"];
+  EXPECT_NEAR(facet_sum, liner, 1e-12 * liner) << "reference: the summary's liner figure";
+  EXPECT_EQ(vtp_cell_array(vtp, "wear_depth_rate_mm_per_1000h").size(), 96u);
+  std::printf(
+      "[ measured ] friction work %.4g W on the shell, %.4g W on the lifters; impact "
+      "%.4g W on the lifters; lifters wear %.4g mm per 1000 h (mean)\n",
+      static_cast<double>(w["by_part"]["shell"]["shear_work_rate_W"]), liner,
+      static_cast<double>(w["by_part"]["lifters"]["impact_energy_rate_W"]),
+      static_cast<double>(w["by_part"]["lifters"]["mean_wear_depth_mm_per_1000h"]));
+  EXPECT_GT(liner, 0.0);
+  EXPECT_GT(static_cast<double>(w["by_part"]["lifters"]["max_wear_depth_mm_per_1000h"]), 0.0);
+  const std::string profile = slurp(dir / "profiles" / "lifter_wear_profile.csv");
+  EXPECT_NE(profile.find("lifters,leading,"), std::string::npos) << profile;
+}
+
 // The pure DEM with the quick liner case's bars (cases/quick/dem_liner.toml), shortened: 500
 // balls, 0.1 s settling and 0.1 s turning. `check` names the liner; the run reports the
 // liner's torque by its part name, and the drive torque is the sum of every part's (relative
-// 1e-12: the same sum in another order); a stop and resume changes no bit.
+// 1e-12: the same sum in another order); a stop and resume changes no bit, the wear outputs
+// included; the same run without the case's [wear] table gives the same charge (the wear
+// accounting changes no force); a checkpoint of the format before the wear sums is refused.
 TEST(CliLiner, DemRunsTheQuickLinerCaseAndResumes) {
   const std::string case_file = source + "/cases/quick/dem_liner.toml";
   const Result checked = run("check " + case_file);
@@ -142,6 +215,39 @@ TEST(CliLiner, DemRunsTheQuickLinerCaseAndResumes) {
   const auto sb = summary(b);
   EXPECT_EQ(sa["state_digest"], sb["state_digest"]) << "resumed run differs from uninterrupted";
   EXPECT_EQ(sa["torque_by_liner_Nm"], sb["torque_by_liner_Nm"]);
+
+  expect_consistent_wear(a);
+  EXPECT_EQ(sa["wear"], sb["wear"]) << "resumed wear differs from uninterrupted";
+  for (const char* file :
+       {"wear/cells.csv", "wear/lifters.vtp", "profiles/lifter_wear_profile.csv"})
+    EXPECT_EQ(slurp(a / file), slurp(b / file)) << file << ": resumed differs from uninterrupted";
+
+  // The case without its [wear] table (and the mesh named by its absolute path).
+  std::string text = slurp(case_file);
+  const std::size_t wear = text.find("\n[wear]");
+  ASSERT_NE(wear, std::string::npos) << "cases/quick/dem_liner.toml has no [wear]";
+  text.erase(wear, text.find("\n[", wear + 1) - wear);
+  const std::string mesh = "\"liners/lifters8.stl\"";
+  text.replace(text.find(mesh), mesh.size(), "\"" + source + "/cases/quick/liners/lifters8.stl\"");
+  const fs::path c = s / "c", unworn = s / "unworn.toml";
+  std::ofstream(unworn) << text;
+  const Result plain = run("run " + unworn.string() + dem_run + " --out " + c.string());
+  ASSERT_EQ(plain.code, 0) << plain.output;
+  const auto sc = summary(c);
+  EXPECT_TRUE(sc["wear"].is_null());
+  EXPECT_FALSE(fs::exists(c / "wear"));
+  EXPECT_EQ(sa["state_digest"], sc["state_digest"]) << "the wear accounting changed the charge";
+
+  // A checkpoint of format 2 (before the wear sums) is refused with one line.
+  const fs::path state = b / "checkpoint" / "state.bin";
+  std::string bytes = slurp(state);
+  bytes.replace(0, 8, "MILLCKP2");
+  std::ofstream(state, std::ios::binary) << bytes;
+  const Result old = run("resume " + b.string() + " --quiet");
+  EXPECT_EQ(old.code, 2) << old.output;
+  EXPECT_NE(old.output.find("checkpoint format 2; this version reads format 3"), std::string::npos)
+      << old.output;
+  EXPECT_EQ(std::count(old.output.begin(), old.output.end(), '\n'), 1) << old.output;
 }
 
 // One bad input: the case file's text (with the liner table), the meshes to write next to it,
