@@ -69,7 +69,7 @@ target_link_libraries(millsim_geometry PUBLIC millsim_core)
 
 add_library(millsim_dem src/dem/particles.cpp src/dem/neighbour_list.cpp src/dem/insertion.cpp
             src/dem/pair_forces.cpp src/dem/wall_contacts.cpp src/dem/wall_forces.cpp
-            src/dem/dem_solver.cpp)
+            src/dem/dem_solver.cpp src/dem/wear.cpp)
 target_link_libraries(millsim_dem PUBLIC millsim_geometry OpenMP::OpenMP_CXX PRIVATE hwy::hwy)
 # The contact loops evaluate both sides of the sliding selects in every vector lane; without
 # masked instructions (AVX2) the compiler may do so only when no floating-point operation is
@@ -107,7 +107,7 @@ target_link_libraries(millsim_analysis PUBLIC millsim_dem millsim_cfd)
 # without contracting products into fused ones (the same roundings as the baseline build).
 target_compile_options(millsim_analysis PRIVATE ${MILLSIM_ARCH_FLAGS} -ffp-contract=off)
 
-add_library(millsim_io src/io/output_files.cpp src/io/vtk_writer.cpp)
+add_library(millsim_io src/io/output_files.cpp src/io/vtk_writer.cpp src/io/wear_output.cpp)
 target_link_libraries(millsim_io PUBLIC millsim_analysis nlohmann_json::nlohmann_json)
 
 file(GLOB millsim_app_sources CONFIGURE_DEPENDS src/app/*_run.cpp src/app/time_loop.cpp)

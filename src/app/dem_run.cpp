@@ -22,6 +22,7 @@
 #include "dem/insertion.hpp"
 #include "io/output_files.hpp"
 #include "io/vtk_writer.hpp"
+#include "io/wear_output.hpp"
 
 namespace fs = std::filesystem;
 
@@ -29,10 +30,10 @@ namespace millsim {
 
 namespace {
 
-// "MILLCKP2": the format since the liners' torques (2026-12-18); "MILLCKP1" was every earlier
-// layout, which this version cannot read.
-constexpr std::uint64_t checkpoint_magic = 0x32504b434c4c494dull;
-constexpr std::uint64_t older_checkpoint_magic = 0x31504b434c4c494dull;
+// "MILLCKP3": the format since the wear sums (2026-12-22); "MILLCKP2" (the liners' torques,
+// 2026-12-18) and "MILLCKP1" (every earlier layout) cannot be read by this version.
+constexpr std::uint64_t checkpoint_magic = 0x33504b434c4c494dull;
+constexpr std::uint64_t older_checkpoint_magics[] = {0x31504b434c4c494dull, 0x32504b434c4c494dull};
 
 // When things happen, in DEM step counts (exact and identical after a restart).
 struct Schedule {
@@ -118,6 +119,7 @@ DemSolver make_solver(const Case& c, Particles particles, std::vector<Liner> lin
   s.max_overlap_fraction = c.contact.max_overlap_fraction;
   DemSolver solver(s, std::move(particles), Mill(c.mill));
   solver.set_liners(std::move(liners));
+  if (c.wear.enabled) solver.enable_wear(c.wear);
   const TurningSchedule turning = turning_schedule(c);
   solver.set_mill_schedule(turning.start, turning.angular_velocity);
   return solver;
@@ -145,10 +147,11 @@ void load_checkpoint(RunState& r) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path.string() + ": no checkpoint to resume from");
   const auto magic = read_value<std::uint64_t>(in);
-  if (magic == older_checkpoint_magic)
-    throw std::runtime_error(path.string() +
-                             ": written by an older millsim (checkpoint format 1; this version "
-                             "reads format 2): run the case again from the start");
+  for (int format = 1; format <= 2; ++format)
+    if (magic == older_checkpoint_magics[format - 1])
+      throw std::runtime_error(path.string() + ": written by an older millsim (checkpoint format " +
+                               std::to_string(format) +
+                               "; this version reads format 3): run the case again from the start");
   if (magic != checkpoint_magic)
     throw std::runtime_error(path.string() + ": not a millsim checkpoint");
   if (read_value<std::uint64_t>(in) != case_hash(r.config))
@@ -219,6 +222,9 @@ void write_summary(const RunState& r, const ChargeSummary& s, double wall_time) 
   }
   j["torque_by_liner_Nm"] = liner_torque;
   j["power_by_liner_W"] = liner_power;
+  const WearMap& wear = r.solver.wear();
+  j["wear"] = wear.enabled() ? wear_summary(wear, std::max(r.solver.time() - average_t0, 0.0))
+                             : nlohmann::json(nullptr);
   j["bulk_solid_fraction"] = optional_json(s.bulk_solid_fraction);
   j["shoulder_angle_deg"] = optional_json(s.shoulder_angle_deg);
   j["toe_angle_deg"] = optional_json(s.toe_angle_deg);
@@ -269,6 +275,8 @@ void write_result_files(const RunState& r, double wall_time) {
   const double window = r.solver.time() - r.schedule.average_step * r.schedule.dt;
   write_text_atomic((r.dir / "spectra" / "collision_energy.csv").string(),
                     collision_energy_csv(r.solver.collision_spectrum(), std::max(window, 0.0)));
+  if (r.solver.wear().enabled())
+    write_wear_files(r.dir, r.solver.wear(), r.solver.liners(), std::max(window, 0.0));
   write_summary(r, s, wall_time);
 }
 
