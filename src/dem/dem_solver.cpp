@@ -182,6 +182,25 @@ Bounds mill_bounds(const std::optional<Mill> &mill) {
   return mill ? Bounds{mill->radius(), 0.5 * mill->length()} : Bounds{1e300, 1e300};
 }
 
+// Ball i's half kick (v += a f, w += b t) and its guard: bad_bit if the ball is non-finite or
+// outside the shell or the end plates by more than its radius r. Inlined into the loops' simd
+// bodies below.
+inline int half_kick_and_guard(const MotionView &m, std::size_t i, double a, double b, double r,
+                               Bounds bounds) {
+  m.vx[i] += a * m.fx[i];
+  m.vy[i] += a * m.fy[i];
+  m.vz[i] += a * m.fz[i];
+  m.wx[i] += b * m.tx[i];
+  m.wy[i] += b * m.ty[i];
+  m.wz[i] += b * m.tz[i];
+  // One test for all nine components: a NaN or an infinity anywhere makes the sum non-finite.
+  const double x = m.x[i], y = m.y[i], z = m.z[i];
+  const double sum = x + y + z + m.vx[i] + m.vy[i] + m.vz[i] + m.wx[i] + m.wy[i] + m.wz[i];
+  const double reach = bounds.shell + r;
+  const bool inside = x * x + y * y < reach * reach && std::abs(z) < bounds.half_length + r;
+  return (sum - sum != 0.0 || !inside) ? bad_bit : 0;
+}
+
 // Kick (a half, or the last step's deferred half and this step's half), drift, forces back to
 // gravity (and the fluid's force). With Pending, the last step's second half kick is applied
 // first and the guards see the state at that step's end, as kick_check_range would have; the
@@ -209,22 +228,8 @@ int kick_drift_range(const MotionView &m, std::size_t begin, std::size_t end, do
     const double a = Uniform ? a0 : half_dt * inverse_mass[i];
     const double b = Uniform ? b0 : half_dt * inverse_inertia[i];
     const double mi = Uniform ? mass0 : mass[i];
-    if constexpr (Pending) {
-      vx[i] += a * fx[i];
-      vy[i] += a * fy[i];
-      vz[i] += a * fz[i];
-      wx[i] += b * tx[i];
-      wy[i] += b * ty[i];
-      wz[i] += b * tz[i];
-      // One test for all nine components: a NaN or an infinity anywhere makes the sum
-      // non-finite.
-      const double ri = Uniform ? r0 : radius[i];
-      const double sum = x[i] + y[i] + z[i] + vx[i] + vy[i] + vz[i] + wx[i] + wy[i] + wz[i];
-      const double reach = bounds.shell + ri;
-      const bool inside =
-          x[i] * x[i] + y[i] * y[i] < reach * reach && std::abs(z[i]) < bounds.half_length + ri;
-      outcome |= (sum - sum != 0.0 || !inside) ? bad_bit : 0;
-    }
+    if constexpr (Pending)
+      outcome |= half_kick_and_guard(m, i, a, b, Uniform ? r0 : radius[i], bounds);
     vx[i] += a * fx[i];
     vy[i] += a * fy[i];
     vz[i] += a * fz[i];
@@ -251,34 +256,16 @@ int kick_drift_range(const MotionView &m, std::size_t begin, std::size_t end, do
 template <bool Uniform>
 int kick_check_range(const MotionView &m, std::size_t begin, std::size_t end, double dt,
                      Bounds bounds) {
-  const double *__restrict x = m.x, *__restrict y = m.y, *__restrict z = m.z;
-  double *__restrict vx = m.vx, *__restrict vy = m.vy, *__restrict vz = m.vz;
-  double *__restrict wx = m.wx, *__restrict wy = m.wy, *__restrict wz = m.wz;
-  const double *__restrict fx = m.fx, *__restrict fy = m.fy, *__restrict fz = m.fz;
-  const double *__restrict tx = m.tx, *__restrict ty = m.ty, *__restrict tz = m.tz;
-  const double *__restrict radius = m.radius, *__restrict inverse_mass = m.inverse_mass,
-                           *__restrict inverse_inertia = m.inverse_inertia;
   const double half_dt = 0.5 * dt;
-  const double a0 = Uniform ? half_dt * inverse_mass[0] : 0.0,
-               b0 = Uniform ? half_dt * inverse_inertia[0] : 0.0, r0 = Uniform ? radius[0] : 0.0;
+  const double a0 = Uniform ? half_dt * m.inverse_mass[0] : 0.0,
+               b0 = Uniform ? half_dt * m.inverse_inertia[0] : 0.0,
+               r0 = Uniform ? m.radius[0] : 0.0;
   int bad = 0;
 #pragma omp simd reduction(| : bad)
   for (std::size_t i = begin; i < end; ++i) {
-    const double a = Uniform ? a0 : half_dt * inverse_mass[i];
-    const double b = Uniform ? b0 : half_dt * inverse_inertia[i];
-    const double ri = Uniform ? r0 : radius[i];
-    vx[i] += a * fx[i];
-    vy[i] += a * fy[i];
-    vz[i] += a * fz[i];
-    wx[i] += b * tx[i];
-    wy[i] += b * ty[i];
-    wz[i] += b * tz[i];
-    // One test for all nine components: a NaN or an infinity anywhere makes the sum non-finite.
-    const double sum = x[i] + y[i] + z[i] + vx[i] + vy[i] + vz[i] + wx[i] + wy[i] + wz[i];
-    const double reach = bounds.shell + ri;
-    const bool inside =
-        x[i] * x[i] + y[i] * y[i] < reach * reach && std::abs(z[i]) < bounds.half_length + ri;
-    bad |= (sum - sum != 0.0 || !inside) ? bad_bit : 0;
+    const double a = Uniform ? a0 : half_dt * m.inverse_mass[i];
+    const double b = Uniform ? b0 : half_dt * m.inverse_inertia[i];
+    bad |= half_kick_and_guard(m, i, a, b, Uniform ? r0 : m.radius[i], bounds);
   }
   return bad;
 }

@@ -29,27 +29,12 @@ struct VectorLanes {
   static V select(M m, V yes, V no) { return hn::IfThenElse(m, yes, no); }
 };
 
-// base[idx[0..lanes)] as a vector. On AMD's cores a hardware gather is slower than loading
-// the lanes one by one and inserting them (measured on this project's Zen 5: 0.6 against
-// 0.25 ns per element), so x86 targets build the vector from scalar loads.
-template <typename Index>
-inline V gather(const double* HWY_RESTRICT base, const Index* HWY_RESTRICT idx) {
-#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
-  return V{_mm512_set_pd(base[idx[7]], base[idx[6]], base[idx[5]], base[idx[4]], base[idx[3]],
-                         base[idx[2]], base[idx[1]], base[idx[0]])};
-#elif HWY_TARGET == HWY_AVX2
-  return V{_mm256_set_pd(base[idx[3]], base[idx[2]], base[idx[1]], base[idx[0]])};
-#else
-  const D d;
-  alignas(64) double lanes[max_lanes];
-  for (std::size_t c = 0; c < hn::Lanes(d); ++c) lanes[c] = base[idx[c]];
-  return hn::Load(d, lanes);
-#endif
-}
-
-// The same from single-precision values, widened to double.
-template <typename Index>
-inline V gather(const float* HWY_RESTRICT base, const Index* HWY_RESTRICT idx) {
+// base[idx[0..lanes)] as a vector (single-precision values widened to double). On AMD's cores a
+// hardware gather is slower than loading the lanes one by one and inserting them (measured on
+// this project's Zen 5: 0.6 against 0.25 ns per element), so x86 targets build the vector from
+// scalar loads.
+template <typename T, typename Index>
+inline V gather(const T* HWY_RESTRICT base, const Index* HWY_RESTRICT idx) {
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
   return V{_mm512_set_pd(base[idx[7]], base[idx[6]], base[idx[5]], base[idx[4]], base[idx[3]],
                          base[idx[2]], base[idx[1]], base[idx[0]])};
