@@ -103,26 +103,34 @@ void ChargeAverager::sample(const Particles& p) {
     accumulate(p, 0, n, volume_.data(), momentum_x_.data(), momentum_y_.data(),
                shell_volume_.data(), com, total_mass);
   } else {
-    // Each thread bins its share of the balls into its own maps; the maps are then added
-    // in thread order, so a thread count gives the same bits on every run.
+    // Each thread bins its share of the balls into its own maps, zeroed by that thread (so they
+    // stay in its cache); the maps are then added in thread order, each thread adding its range
+    // of cells, so a thread count gives the same bits on every run (and the same as adding the
+    // maps one after another).
     const std::size_t stride = 3 * cells + shell_bin_count;
-    scratch_.assign(threads * stride, 0.0);
+    scratch_.resize(threads * stride);
     std::vector<Vec3> coms(threads);
     std::vector<double> masses(threads, 0.0);
 #pragma omp parallel num_threads(threads)
     {
       const std::size_t t = omp_get_thread_num();
       double* mine = scratch_.data() + t * stride;
+      std::fill(mine, mine + stride, 0.0);
       accumulate(p, n * t / threads, n * (t + 1) / threads, mine, mine + cells, mine + 2 * cells,
                  mine + 3 * cells, coms[t], masses[t]);
+#pragma omp barrier
+      const std::size_t begin = cells * t / threads, end = cells * (t + 1) / threads;
+      for (int u = 0; u < threads; ++u) {
+        const double* maps = scratch_.data() + u * stride;
+        for (std::size_t c = begin; c < end; ++c) {
+          volume_[c] += maps[c];
+          momentum_x_[c] += maps[cells + c];
+          momentum_y_[c] += maps[2 * cells + c];
+        }
+      }
     }
     for (int t = 0; t < threads; ++t) {
       const double* mine = scratch_.data() + t * stride;
-      for (std::size_t c = 0; c < cells; ++c) {
-        volume_[c] += mine[c];
-        momentum_x_[c] += mine[cells + c];
-        momentum_y_[c] += mine[2 * cells + c];
-      }
       for (int b = 0; b < shell_bin_count; ++b) shell_volume_[b] += mine[3 * cells + b];
       com += coms[t];
       total_mass += masses[t];

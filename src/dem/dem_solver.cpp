@@ -163,12 +163,6 @@ MotionView motion_view(Particles &p, const NeighbourList &nl) {
           fluid ? p.fluid_force.z.data() : nullptr};
 }
 
-// This thread's share of [0, n) in a static split.
-std::pair<std::size_t, std::size_t> thread_range(std::size_t n) {
-  const std::size_t t = omp_get_thread_num(), threads = omp_get_num_threads();
-  return {n * t / threads, n * (t + 1) / threads};
-}
-
 // The outcome bits of a pass over the particles.
 constexpr int moved_far_bit = 1;  // moved more than half the skin since the list was built
 constexpr int bad_bit = 2;        // non-finite, or outside the shell or the end plates
@@ -272,6 +266,13 @@ int kick_check_range(const MotionView &m, std::size_t begin, std::size_t end, do
 
 }  // namespace
 
+std::pair<std::size_t, std::size_t> DemSolver::owned_range(std::size_t n) const {
+  const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+  if (pairs_.threads() == threads && pairs_.owned(threads - 1).second == n) return pairs_.owned(t);
+  const std::size_t share = static_cast<std::size_t>(t), team = static_cast<std::size_t>(threads);
+  return {n * share / team, n * (share + 1) / team};
+}
+
 bool DemSolver::kick_drift_and_reset_forces() {
   Particles &p = particles_;
   const MotionView m = motion_view(p, neighbours_);
@@ -293,7 +294,7 @@ bool DemSolver::kick_drift_and_reset_forces() {
   int outcome = 0;
 #pragma omp parallel reduction(| : outcome)
   {
-    const auto [begin, end] = thread_range(n);
+    const auto [begin, end] = owned_range(n);
     outcome = pass(m, begin, end, dt, half_skin2, g, box);
   }
   kick_pending_ = false;
@@ -319,11 +320,19 @@ void DemSolver::refresh_neighbours(bool rebuild) {
   if (rebuild) {
     const bool sort = settings_.sort_every > 0 &&
                       neighbours_.builds % static_cast<std::uint64_t>(settings_.sort_every) == 0;
-    if (sort) particles_.permute(neighbours_.spatial_order(particles_));
-    neighbours_.build(particles_);
+    if (sort)
+      neighbours_.sort_and_build(particles_);
+    else
+      neighbours_.build(particles_);
     walls_.rebuild(particles_, mill(), liners_, planes_, 0.5 * settings_.skin);
   }
-  if (rebuild || pairs_.threads() != threads) pairs_.partition(neighbours_, threads);
+  if (rebuild || pairs_.threads() != threads || wall_stage_.threads() != threads) {
+    pairs_.partition(neighbours_, threads);
+    if (wall_stage_.threads() != threads) wall_stage_.prepare(threads);
+    std::vector<std::size_t> first_ball(threads);
+    for (int t = 0; t < threads; ++t) first_ball[t] = pairs_.owned(t).first;
+    wall_stage_.assign_blocks(walls_, first_ball);
+  }
 }
 
 void DemSolver::fold_thread_spectra() {
@@ -337,8 +346,7 @@ void DemSolver::contact_forces() {
     fold_thread_spectra();
     thread_spectrum_.assign(threads, CollisionSpectrum{});
   }
-  if (pairs_.threads() != threads) pairs_.partition(neighbours_, threads);
-  if (wall_stage_.threads() != threads) wall_stage_.prepare(threads);
+  if (pairs_.threads() != threads || wall_stage_.threads() != threads) refresh_neighbours(false);
   {
     ScopedStage timing(timers_, stage_pairs_);
     pair_forces();
@@ -407,7 +415,7 @@ void DemSolver::kick_and_check() {
   int bad = 0;
 #pragma omp parallel reduction(| : bad)
   {
-    const auto [begin, end] = thread_range(n);
+    const auto [begin, end] = owned_range(n);
     bad = uniform_material_ ? kick_check_range<true>(m, begin, end, settings_.time_step, box)
                             : kick_check_range<false>(m, begin, end, settings_.time_step, box);
   }

@@ -126,6 +126,10 @@ class DemSolver {
   void pair_forces();
   void wall_forces();
   void kick_and_check();
+  // Inside a parallel region: the calling thread's balls, those its block of the pair stage
+  // owns when the stage is partitioned for this team (the same balls in every stage, so
+  // their data stays in one core's cache), else an even share of the n.
+  std::pair<std::size_t, std::size_t> owned_range(std::size_t n) const;
   // The deferred second half kick, if one is due. Logically const: the observable state is the
   // synchronised one, and the kick's result does not depend on when it is applied.
   void finish_kick() const;

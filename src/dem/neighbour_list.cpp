@@ -15,11 +15,17 @@ namespace {
 
 // Particles binned by a uniform grid over their bounding box (counting sort). The grid
 // depends only on the positions and the cell size, so a permutation of the particles gives
-// the same grid.
+// the same grid. Its slowest-varying axis is the longest side of the box (z when it ties): the
+// spatial order then splits the particles into the threads' blocks across their narrowest
+// section, where the pairs that join two blocks cost most (their balls' data passes between
+// the cores' caches). In the quick slice (0.05 m long, 0.3 m across) z would cut the charge
+// through its whole cross-section.
 struct CellGrid {
-  double origin[3] = {0.0, 0.0, 0.0};
+  int order[3] = {0, 1, 2};                             // grid axis d is coordinate order[d]
+  const double* axis[3] = {nullptr, nullptr, nullptr};  // the particles' coordinate of grid axis d
+  double origin[3] = {0.0, 0.0, 0.0};                   // along grid axes 0 (fastest) to 2
   double inverse_size = 0.0;
-  int nx = 1, ny = 1, nz = 1;
+  int nx = 1, ny = 1, nz = 1;        // cells along grid axes 0, 1, 2
   std::vector<std::uint32_t> cell;   // cell of each slot
   std::vector<std::uint32_t> start;  // per cell, into `slots`
   std::vector<std::uint32_t> slots;  // slots by cell, ascending within a cell
@@ -30,11 +36,24 @@ struct CellGrid {
 
   CellGrid(const Particles& p, double cell_size) {
     const std::size_t n = p.size();
-    const double* axis[3] = {p.position.x.data(), p.position.y.data(), p.position.z.data()};
+    const double* xyz[3] = {p.position.x.data(), p.position.y.data(), p.position.z.data()};
+    double low[3], high[3];
+    for (int d = 0; d < 3; ++d) {
+      low[d] = n ? *std::min_element(xyz[d], xyz[d] + n) : 0.0;
+      high[d] = n ? *std::max_element(xyz[d], xyz[d] + n) : 0.0;
+    }
+    int slowest = 2;
+    for (int d = 0; d < 2; ++d)
+      if (high[d] - low[d] > high[slowest] - low[slowest]) slowest = d;
+    int k = 0;
+    for (int d = 0; d < 3; ++d)
+      if (d != slowest) order[k++] = d;
+    order[2] = slowest;
+    bind(p);
     double lo[3], hi[3];
     for (int d = 0; d < 3; ++d) {
-      lo[d] = n ? *std::min_element(axis[d], axis[d] + n) : 0.0;
-      hi[d] = n ? *std::max_element(axis[d], axis[d] + n) : 0.0;
+      lo[d] = low[order[d]];
+      hi[d] = high[order[d]];
     }
     // Grow the cells if the box would need an unreasonable number of them.
     double size = cell_size;
@@ -63,6 +82,12 @@ struct CellGrid {
     slots.resize(n);
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::size_t i = 0; i < n; ++i) slots[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
+  }
+
+  // Points the grid's axes at these particles' coordinates (after a permutation).
+  void bind(const Particles& p) {
+    const double* xyz[3] = {p.position.x.data(), p.position.y.data(), p.position.z.data()};
+    for (int d = 0; d < 3; ++d) axis[d] = xyz[order[d]];
   }
 
   bool slots_in_cell_order() const {
@@ -174,8 +199,40 @@ std::size_t NeighbourList::touching_count() const {
   return c;
 }
 
+namespace {
+
+// The list of the particles in `grid` (built for their positions now), as NeighbourList::build.
+void build_list(NeighbourList& nl, const Particles& p, CellGrid& grid, bool forward);
+
+}  // namespace
+
 void NeighbourList::build(const Particles& p) {
+  CellGrid grid(p, cell_size(p));
+  const bool forward = grid.slots_in_cell_order();
+  build_list(*this, p, grid, forward);
+}
+
+void NeighbourList::sort_and_build(Particles& p) {
+  // One grid for both: a permutation of the particles gives the same grid (CellGrid), whose
+  // slots are then in cell order.
+  CellGrid grid(p, cell_size(p));
+  p.permute(grid.slots);
+  grid.bind(p);
+  std::iota(grid.slots.begin(), grid.slots.end(), 0u);
+  build_list(*this, p, grid, true);
+}
+
+namespace {
+
+void build_list(NeighbourList& nl, const Particles& p, CellGrid& grid, bool forward) {
   const std::size_t n = p.size();
+  std::vector<std::uint32_t>& offset = nl.offset;
+  std::vector<std::uint32_t>& row = nl.row;
+  std::vector<std::int32_t>& partner = nl.partner;
+  SpringArray& history = nl.history;
+  std::vector<std::uint8_t>& touching = nl.touching;
+  const std::vector<std::int64_t>& built_id = nl.built_id;
+  std::vector<std::uint32_t>().swap(grid.cell);  // not needed below: memory for the lists
 
   // 1. The history of the pairs touching now, keyed by their ids, bucketed by the lower of
   //    the two slots they have now (a counting sort) and seen from that side.
@@ -208,12 +265,9 @@ void NeighbourList::build(const Particles& p) {
   }
 
   // 2. Candidate pairs from the cell grid, each thread's rows in its own list.
-  CellGrid grid(p, cell_size(p));
-  const bool forward = grid.slots_in_cell_order();
-  std::vector<std::uint32_t>().swap(grid.cell);  // not needed below: memory for the lists
   const double *x = p.position.x.data(), *y = p.position.y.data(), *z = p.position.z.data();
   const double* radius = p.radius.data();
-  const double skin_ = skin;
+  const double skin_ = nl.skin;
   const int threads = omp_get_max_threads();
   // Each thread's partners in its own cache line: the vectors' end pointers, written at every
   // push_back, shared one line before, and the two threads' builds ran slower than one's.
@@ -233,9 +287,12 @@ void NeighbourList::build(const Particles& p) {
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t before = mine.size();
-      const int ci = CellGrid::coordinate(x[i], grid.origin[0], grid.inverse_size, grid.nx);
-      const int cj = CellGrid::coordinate(y[i], grid.origin[1], grid.inverse_size, grid.ny);
-      const int ck = CellGrid::coordinate(z[i], grid.origin[2], grid.inverse_size, grid.nz);
+      const int ci =
+          CellGrid::coordinate(grid.axis[0][i], grid.origin[0], grid.inverse_size, grid.nx);
+      const int cj =
+          CellGrid::coordinate(grid.axis[1][i], grid.origin[1], grid.inverse_size, grid.ny);
+      const int ck =
+          CellGrid::coordinate(grid.axis[2][i], grid.origin[2], grid.inverse_size, grid.nz);
       if (forward) {
         // The cell itself and the 13 after it in linear order: the rest of i's run of three
         // cells along x, then the 4 runs above it (dj = +1 at dk = 0, all dj at dk = +1).
@@ -313,9 +370,9 @@ void NeighbourList::build(const Particles& p) {
           }
     }
   }
-  reference_position = p.position;
-  built_id = p.id;
-  ++builds;
+  nl.reference_position = p.position;
+  nl.built_id = p.id;
+  ++nl.builds;
 #if defined(__GLIBC__)
   // The build's scratch (about 4 MB on the seed case) back to the system now that it is freed:
   // the arrays live in the heap (app/main.cpp), where freed pages would otherwise stay
@@ -323,5 +380,7 @@ void NeighbourList::build(const Particles& p) {
   malloc_trim(0);
 #endif
 }
+
+}  // namespace
 
 }  // namespace millsim

@@ -75,6 +75,9 @@ class NeighbourList {
   // touching at the last build (matched by particle id, so any reordering of the particles
   // in between is allowed).
   void build(const Particles& p);
+  // Puts the particles in the order of the grid's cells (spatial_order) and builds the list
+  // for them, with one grid for both.
+  void sort_and_build(Particles& p);
 
   // The order of the particles by cell of the list's grid (new slot k = old slot order[k]).
   std::vector<std::uint32_t> spatial_order(const Particles& p) const;

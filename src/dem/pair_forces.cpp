@@ -258,13 +258,20 @@ void contact_law(const LawLanes<V>& law, const View& v, std::size_t m, Scratch& 
 
 void PairStage::partition(const NeighbourList& nl, int threads) {
   const std::size_t n = nl.offset.empty() ? 0 : nl.offset.size() - 1;
-  const double entries = n ? static_cast<double>(nl.offset[n]) : 0.0;
+  // A row's cost in distance tests (quick slice, perf: 2.6 ns a test): its entries, and the
+  // ball's own passes (the kick and drift, its wall candidates: 4.7 ns), about 2. (Weighting the
+  // touching entries by the contact law's cost, about 8 tests, moved the split by 0.3 % of the
+  // rows; and the flags at a restart are not those of the last build, so a resumed run would
+  // split differently and lose its bits.)
+  // The cost of the rows before row i is ball_cost i + offset[i].
+  constexpr double ball_cost = 2.0;
+  const double total = ball_cost * static_cast<double>(n) + (n ? nl.offset[n] : 0.0);
   block_.assign(threads + 1, static_cast<std::uint32_t>(n));
   block_[0] = 0;
   std::size_t i = 0;
   for (int t = 1; t < threads; ++t) {
-    const double target = entries * t / threads;
-    while (i < n && nl.offset[i] < target) ++i;
+    const double target = total * t / threads;
+    while (i < n && ball_cost * static_cast<double>(i) + nl.offset[i] < target) ++i;
     block_[t] = static_cast<std::uint32_t>(i);
   }
   deferred_.resize(threads);

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "dem/collision_spectrum.hpp"
@@ -31,9 +32,13 @@ struct PairOutcome {
 
 class PairStage {
  public:
-  // One block of rows per thread, with about equal entry counts (after each list build).
+  // One block of rows per thread, of about equal cost: the rows' entries and their balls' own
+  // passes (after each list build).
   void partition(const NeighbourList& nl, int threads);
   int threads() const { return block_.empty() ? 0 : static_cast<int>(block_.size()) - 1; }
+  // The balls thread t owns, [first, second): every per-ball pass of a step uses the same
+  // ranges, so that a ball's data stays in one core's cache from stage to stage.
+  std::pair<std::size_t, std::size_t> owned(int t) const { return {block_[t], block_[t + 1]}; }
 
   // Adds the contact forces and torques of all listed pairs to p.force and p.torque,
   // updates the springs and touching flags, and records new contacts in `spectra` (one per
@@ -49,6 +54,7 @@ class PairStage {
  private:
   std::vector<std::uint32_t> block_;  // thread t owns rows [block_[t], block_[t + 1])
   std::vector<std::vector<Deferred>> deferred_;
+  std::vector<std::uint64_t> cost_;   // the rows' cost, summed up to each row (partition)
   std::vector<PairOutcome> outcome_;  // each thread's worst overlap of the last run
 };
 

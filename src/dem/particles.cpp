@@ -5,18 +5,29 @@
 namespace millsim {
 
 namespace {
+// Inside a parallel region: v[k] = v[order[k]], gathered into `spare` by every thread for its
+// static share of k (about the balls it owns in the next step), then swapped (`spare` gets the
+// old values' memory, for the next array).
 template <typename T>
-void apply(std::vector<T>& v, const std::vector<std::uint32_t>& order) {
-  std::vector<T> out(v.size());
-  for (std::size_t k = 0; k < order.size(); ++k) out[k] = v[order[k]];
-  v.swap(out);
+void apply(std::vector<T>& v, std::vector<T>& spare, const std::vector<std::uint32_t>& order) {
+  const std::size_t n = order.size();
+#pragma omp for schedule(static)
+  for (std::size_t k = 0; k < n; ++k) spare[k] = v[order[k]];
+#pragma omp single
+  v.swap(spare);
+}
+
+void apply(Vec3Array& a, std::vector<double>& spare, const std::vector<std::uint32_t>& order) {
+  apply(a.x, spare, order);
+  apply(a.y, spare, order);
+  apply(a.z, spare, order);
 }
 }  // namespace
 
 void Vec3Array::permute(const std::vector<std::uint32_t>& order) {
-  apply(x, order);
-  apply(y, order);
-  apply(z, order);
+  std::vector<double> spare(order.size());
+#pragma omp parallel
+  apply(*this, spare, order);
 }
 
 void Particles::add(const Vec3& x, double r, double density) {
@@ -34,17 +45,25 @@ void Particles::add(const Vec3& x, double r, double density) {
 }
 
 void Particles::permute(const std::vector<std::uint32_t>& order) {
-  position.permute(order);
-  velocity.permute(order);
-  angular_velocity.permute(order);
-  force.permute(order);
-  torque.permute(order);
-  apply(radius, order);
-  apply(mass, order);
-  apply(inverse_mass, order);
-  apply(inverse_inertia, order);
-  apply(id, order);
-  if (!fluid_force.empty()) fluid_force.permute(order);
+  // One spare array of each type (the peak is one array more, as a copy would be), the
+  // arrays' memory passed round from one to the next.
+  std::vector<double> spare(order.size());
+  std::vector<std::int64_t> spare_id(order.size());
+  const bool fluid = !fluid_force.empty();
+#pragma omp parallel
+  {
+    apply(position, spare, order);
+    apply(velocity, spare, order);
+    apply(angular_velocity, spare, order);
+    apply(force, spare, order);
+    apply(torque, spare, order);
+    apply(radius, spare, order);
+    apply(mass, spare, order);
+    apply(inverse_mass, spare, order);
+    apply(inverse_inertia, spare, order);
+    apply(id, spare_id, order);
+    if (fluid) apply(fluid_force, spare, order);
+  }
 }
 
 double Particles::kinetic_energy() const {

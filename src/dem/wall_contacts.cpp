@@ -23,39 +23,64 @@ void WallContacts::rebuild(const Particles& p, const Mill* mill, const MillLiner
                            const std::vector<PlaneWall>& planes, double margin) {
   const std::size_t n = p.size();
   const double *x = p.position.x.data(), *y = p.position.y.data(), *z = p.position.z.data();
-  std::vector<std::uint32_t> next;
+  std::vector<std::uint8_t> near(n);
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const double r = p.radius[i], reach = r + margin;
-    bool near = false;
+    bool close = false;
     if (mill) {
       const double rho2 = x[i] * x[i] + y[i] * y[i];
       const double inner = mill->radius() - mill->lifter_height() - reach;
-      near = inner <= 0.0 || rho2 > inner * inner || std::abs(z[i]) > 0.5 * mill->length() - reach;
-      near = near || liners.may_touch(rho2, reach);
+      close = inner <= 0.0 || rho2 > inner * inner || std::abs(z[i]) > 0.5 * mill->length() - reach;
+      close = close || liners.may_touch(rho2, reach);
     }
     for (const PlaneWall& w : planes)
-      near = near || (x[i] - w.point.x) * w.normal.x + (y[i] - w.point.y) * w.normal.y +
-                             (z[i] - w.point.z) * w.normal.z <
-                         reach;
-    if (near) next.push_back(static_cast<std::uint32_t>(i));
+      close = close || (x[i] - w.point.x) * w.normal.x + (y[i] - w.point.y) * w.normal.y +
+                               (z[i] - w.point.z) * w.normal.z <
+                           reach;
+    near[i] = close ? 1 : 0;
   }
+  std::vector<std::uint32_t> next;
+  next.reserve(ball.size() + ball.size() / 8);
+  for (std::size_t i = 0; i < n; ++i)
+    if (near[i]) next.push_back(static_cast<std::uint32_t>(i));
 
-  // Carry the history of the balls that stay candidates, matched by id.
-  std::vector<std::uint32_t> by_id(ball.size());
-  std::iota(by_id.begin(), by_id.end(), 0u);
-  std::sort(by_id.begin(), by_id.end(),
-            [&](std::uint32_t a, std::uint32_t b) { return ball_id[a] < ball_id[b]; });
+  // Carry the history of the balls that stay candidates, matched by id: through a table by id
+  // when the ids are dense (as the insertion makes them), a sorted search otherwise.
+  std::int64_t low = 0, high = -1;
+  for (std::int64_t id : ball_id) {
+    low = std::min(low, id);
+    high = std::max(high, id);
+  }
+  const bool dense = low >= 0 && high < 4 * static_cast<std::int64_t>(n) + 1024;
+  std::vector<std::int32_t> old_of_id;
+  std::vector<std::uint32_t> by_id;
+  if (dense) {
+    old_of_id.assign(static_cast<std::size_t>(high + 1), -1);
+    for (std::size_t c = 0; c < ball_id.size(); ++c)
+      old_of_id[static_cast<std::size_t>(ball_id[c])] = static_cast<std::int32_t>(c);
+  } else {
+    by_id.resize(ball.size());
+    std::iota(by_id.begin(), by_id.end(), 0u);
+    std::sort(by_id.begin(), by_id.end(),
+              [&](std::uint32_t a, std::uint32_t b) { return ball_id[a] < ball_id[b]; });
+  }
+  const auto old_slot = [&](std::int64_t id) -> std::int64_t {
+    if (dense) return id >= 0 && id <= high ? old_of_id[static_cast<std::size_t>(id)] : -1;
+    const auto it =
+        std::lower_bound(by_id.begin(), by_id.end(), id,
+                         [&](std::uint32_t a, std::int64_t v) { return ball_id[a] < v; });
+    return it != by_id.end() && ball_id[*it] == id ? static_cast<std::int64_t>(*it) : -1;
+  };
   std::vector<int> next_part(next.size() * slots, -1);
   std::vector<Vec3> next_history(next.size() * slots, Vec3{});
   std::vector<std::int64_t> next_id(next.size());
   for (std::size_t c = 0; c < next.size(); ++c) {
     next_id[c] = p.id[next[c]];
-    const auto it =
-        std::lower_bound(by_id.begin(), by_id.end(), next_id[c],
-                         [&](std::uint32_t a, std::int64_t id) { return ball_id[a] < id; });
-    if (it == by_id.end() || ball_id[*it] != next_id[c]) continue;
-    std::copy_n(part.begin() + *it * slots, slots, next_part.begin() + c * slots);
-    std::copy_n(history.begin() + *it * slots, slots, next_history.begin() + c * slots);
+    const std::int64_t old = old_slot(next_id[c]);
+    if (old < 0) continue;
+    std::copy_n(part.begin() + old * slots, slots, next_part.begin() + c * slots);
+    std::copy_n(history.begin() + old * slots, slots, next_history.begin() + c * slots);
   }
   ball.swap(next);
   ball_id.swap(next_id);

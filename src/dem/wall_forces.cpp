@@ -209,6 +209,19 @@ static_assert(max_lanes <= WallHitList::padding, "a vector of hits must fit the 
 void WallStage::prepare(int threads) {
   hits_.resize(threads);
   wear_records_.resize(threads);
+  first_block_.clear();
+}
+
+void WallStage::assign_blocks(const WallContacts& walls,
+                              const std::vector<std::size_t>& first_ball) {
+  const std::size_t blocks = (walls.size() + wall_block - 1) / wall_block;
+  const std::size_t teams = first_ball.size();
+  first_block_.assign(teams + 1, blocks);
+  std::size_t b = 0;
+  for (std::size_t t = 0; t < teams; ++t) {
+    while (b < blocks && walls.ball[b * wall_block] < first_ball[t]) ++b;
+    first_block_[t] = t == 0 ? 0 : b;
+  }
 }
 
 namespace {
@@ -325,10 +338,14 @@ WallOutcome WallStage::run(const ContactLaw& law, double dt, bool uniform, Parti
     const int t = omp_get_thread_num();
     const WearSink sink{record && mill ? wear : nullptr, dt, &wear_records_[t]};
     wear_records_[t].clear();
-    // A static schedule: thread t takes the t-th run of consecutive blocks, so the records
-    // added in thread order below are in block order whatever the thread count.
-#pragma omp for schedule(static)
-    for (std::size_t block = 0; block < blocks; ++block)
+    // Thread t takes the t-th run of consecutive blocks, so the records added in thread order
+    // below are in block order whatever the split.
+    const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+    const bool assigned = first_block_.size() == team + 1 && first_block_[team] == blocks;
+    const std::size_t u = static_cast<std::size_t>(t);
+    const std::size_t first = assigned ? first_block_[u] : blocks * u / team,
+                      last = assigned ? first_block_[u + 1] : blocks * (u + 1) / team;
+    for (std::size_t block = first; block < last; ++block)
       forces(lanes, v, walls, mill, liners, planes, record, spectra[t], sink, hits_[t], block,
              sums_[block].torque, sums_[block].force, worst_overlap);
   }

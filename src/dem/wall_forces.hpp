@@ -110,6 +110,11 @@ class WallStage {
   // Scratch for `threads` threads (when the thread count changes; not per step).
   void prepare(int threads);
   int threads() const { return static_cast<int>(hits_.size()); }
+  // Thread t takes the blocks of candidates from the first whose first ball is at or after
+  // first_ball[t] (the balls the pair stage gives it), so that each thread's wall forces land
+  // mostly on its own balls. Call after each candidate rebuild; without it, or when the list or
+  // the team differs, the blocks are split evenly.
+  void assign_blocks(const WallContacts& walls, const std::vector<std::size_t>& first_ball);
 
   // Adds the wall contacts' forces and torques to p.force and p.torque, updates the
   // candidates' slots and springs, and records new contacts in `spectra` (one per thread)
@@ -125,8 +130,9 @@ class WallStage {
     std::array<double, wall_torque_classes> torque;
     Vec3 force;
   };
-  std::vector<WallHitList> hits_;  // one per thread (about 90 kB each, on the heap)
-  std::vector<BlockSums> sums_;    // one per block of candidates
+  std::vector<WallHitList> hits_;         // one per thread (about 90 kB each, on the heap)
+  std::vector<BlockSums> sums_;           // one per block of candidates
+  std::vector<std::size_t> first_block_;  // thread t's blocks [first_block_[t], [t + 1])
   std::vector<std::vector<WearRecord>> wear_records_;  // one per thread, added in thread order
 };
 
