@@ -275,6 +275,15 @@ void build_list(NeighbourList& nl, const Particles& p, CellGrid& grid, bool forw
     std::vector<std::int32_t> partners;
   };
   std::vector<Local> local(threads);
+  // Thread t scans rows [first[t], first[t + 1]): the split that gave the threads equal entries
+  // at the last build (the particles move little from one build to the next; the list itself
+  // does not depend on the split). An even split of the rows left the thread with the denser
+  // half of the charge 10-20 % more to scan, and outgrowing its reserved share.
+  std::vector<std::size_t> first(threads + 1, n);
+  const bool balanced =
+      nl.scan_split.size() == static_cast<std::size_t>(threads) + 1 && nl.scan_split.back() == n;
+  for (int t = 0; t < threads; ++t)
+    first[t] = balanced ? nl.scan_split[t] : n * static_cast<std::size_t>(t) / threads;
   // The new rows' lengths go where the old offsets were (dead since step 1): no array more.
   offset.assign(n + 1, 0);
   // Room for a thread's share of the last list and a little more: grown by doubling from
@@ -282,10 +291,10 @@ void build_list(NeighbourList& nl, const Particles& p, CellGrid& grid, bool forw
   const std::size_t expected = partner.size() / static_cast<std::size_t>(threads);
 #pragma omp parallel num_threads(threads)
   {
-    std::vector<std::int32_t>& mine = local[omp_get_thread_num()].partners;
+    const int t = omp_get_thread_num();
+    std::vector<std::int32_t>& mine = local[t].partners;
     mine.reserve(expected + expected / 16);
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = first[t]; i < first[t + 1]; ++i) {
       const std::size_t before = mine.size();
       const int ci =
           CellGrid::coordinate(grid.axis[0][i], grid.origin[0], grid.inverse_size, grid.nx);
@@ -328,6 +337,14 @@ void build_list(NeighbourList& nl, const Particles& p, CellGrid& grid, bool forw
   }
   std::partial_sum(offset.begin(), offset.end(), offset.begin());
   const std::size_t entries = offset[n];
+  nl.scan_split.assign(threads + 1, n);
+  for (int t = 1, i = 0; t < threads; ++t) {
+    while (static_cast<std::size_t>(i) < n &&
+           offset[i] * static_cast<std::size_t>(threads) < entries * static_cast<std::size_t>(t))
+      ++i;
+    nl.scan_split[t] = static_cast<std::size_t>(i);
+  }
+  nl.scan_split[0] = 0;
   // The old entries are dead now (their springs are in `kept`). When the list outgrows its
   // arrays, free them before allocating the new ones, with room for the list to grow a little:
   // reallocated while the old arrays lived, the first build after a restart peaked at both
@@ -351,10 +368,10 @@ void build_list(NeighbourList& nl, const Particles& p, CellGrid& grid, bool forw
   // 3. Fill the arrays and restore the kept history of each row.
 #pragma omp parallel num_threads(threads)
   {
-    const std::vector<std::int32_t>& mine = local[omp_get_thread_num()].partners;
+    const int t = omp_get_thread_num();
+    const std::vector<std::int32_t>& mine = local[t].partners;
     std::size_t at = 0;
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = first[t]; i < first[t + 1]; ++i) {
       for (std::uint32_t k = offset[i]; k < offset[i + 1]; ++k) {
         partner[k] = mine[at++];
         row[k] = static_cast<std::uint32_t>(i);

@@ -68,6 +68,7 @@ class NeighbourList {
   Vec3Array reference_position;        // positions at the last build
   std::vector<std::int64_t> built_id;  // particle id of each slot at the last build
   std::uint64_t builds = 0;
+  std::vector<std::size_t> scan_split;  // rows by thread for the next build (equal entries now)
 
   bool needs_rebuild(const Particles& p) const;
 
