@@ -393,8 +393,10 @@ void build_list(NeighbourList& nl, const Particles& p, CellGrid& grid, bool forw
 #if defined(__GLIBC__)
   // The build's scratch (about 4 MB on the seed case) back to the system now that it is freed:
   // the arrays live in the heap (app/main.cpp), where freed pages would otherwise stay
-  // resident. Measured: the same speed, 2 MB less peak memory.
-  malloc_trim(0);
+  // resident. Measured: the same speed, 2 MB less peak memory. Not at every build: the pages
+  // given back are faulted in again by the next build (1.6 % of the master thread's time in
+  // the quick slice on two threads, where the list is rebuilt every 30 steps).
+  if (nl.builds < 4 || nl.builds % 16 == 0) malloc_trim(0);
 #endif
 }
 

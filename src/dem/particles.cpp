@@ -45,10 +45,10 @@ void Particles::add(const Vec3& x, double r, double density) {
 }
 
 void Particles::permute(const std::vector<std::uint32_t>& order) {
-  // One spare array of each type (the peak is one array more, as a copy would be), the
-  // arrays' memory passed round from one to the next.
+  // One spare array at a time (the peak is one array more, as a copy would be), the arrays'
+  // memory passed round from one to the next.
   std::vector<double> spare(order.size());
-  std::vector<std::int64_t> spare_id(order.size());
+  std::vector<std::int64_t> spare_id;
   const bool fluid = !fluid_force.empty();
 #pragma omp parallel
   {
@@ -61,8 +61,13 @@ void Particles::permute(const std::vector<std::uint32_t>& order) {
     apply(mass, spare, order);
     apply(inverse_mass, spare, order);
     apply(inverse_inertia, spare, order);
-    apply(id, spare_id, order);
     if (fluid) apply(fluid_force, spare, order);
+#pragma omp single
+    {
+      std::vector<double>().swap(spare);
+      spare_id.resize(order.size());
+    }
+    apply(id, spare_id, order);
   }
 }
 
