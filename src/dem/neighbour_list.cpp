@@ -235,32 +235,65 @@ void build_list(NeighbourList& nl, const Particles& p, CellGrid& grid, bool forw
   std::vector<std::uint32_t>().swap(grid.cell);  // not needed below: memory for the lists
 
   // 1. The history of the pairs touching now, keyed by their ids, bucketed by the lower of
-  //    the two slots they have now (a counting sort) and seen from that side.
+  //    the two slots they have now (a counting sort) and seen from that side. Each thread
+  //    counts and then places the entries of its share of the old list; within a bucket the
+  //    threads' pairs follow in thread order, so the buckets hold them in entry order, as one
+  //    thread would.
+  const int threads = omp_get_max_threads();
   std::vector<std::uint32_t> kept_start(n + 1, 0);
   std::vector<std::uint32_t> kept_other;  // the pair's other slot now
   SpringArray kept;                       // its spring (separate arrays: 16 bytes a pair)
   if (built_id.size() + 1 == offset.size()) {
     const SlotOfId slot_of(p);
+    const std::size_t old_entries = partner.size();
+    // Per thread: the count, and then the next place, of its pairs in each bucket.
+    std::vector<std::vector<std::uint32_t>> place(threads);
     // Both passes find the two slots again (an array of owners would be 4 bytes per entry
     // more at the build's peak of memory).
-    for (std::size_t k = 0; k < partner.size(); ++k) {
-      if (!touching[k]) continue;
-      const std::uint32_t a = slot_of(built_id[row[k]]), b = slot_of(built_id[partner[k]]);
-      if (a == SlotOfId::none || b == SlotOfId::none) continue;
-      ++kept_start[std::min(a, b) + 1];
-    }
-    std::partial_sum(kept_start.begin(), kept_start.end(), kept_start.begin());
-    kept_other.resize(kept_start[n]);
-    kept.assign(kept_start[n], Vec3{});
-    std::vector<std::uint32_t> fill(kept_start.begin(), kept_start.end() - 1);
-    for (std::size_t k = 0; k < partner.size(); ++k) {
-      if (!touching[k]) continue;
-      const std::uint32_t a = slot_of(built_id[row[k]]), b = slot_of(built_id[partner[k]]);
-      if (a == SlotOfId::none || b == SlotOfId::none) continue;
-      const double sign = a < b ? 1.0 : -1.0;  // the spring is seen from the lower slot now
-      const std::uint32_t q = fill[std::min(a, b)]++;
-      kept_other[q] = std::max(a, b);
-      kept[q] = Vec3{sign * history.x[k], sign * history.y[k], sign * history.z[k]};
+    const auto slots_of = [&](std::size_t k, std::uint32_t& a, std::uint32_t& b) {
+      a = slot_of(built_id[row[k]]);
+      b = slot_of(built_id[partner[k]]);
+      return a != SlotOfId::none && b != SlotOfId::none;
+    };
+#pragma omp parallel num_threads(threads)
+    {
+      const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+      const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+      const std::size_t k_begin = old_entries * t / team, k_end = old_entries * (t + 1) / team;
+      std::vector<std::uint32_t>& mine = place[t];
+      mine.assign(n, 0);
+      std::uint32_t a, b;
+      for (std::size_t k = k_begin; k < k_end; ++k)
+        if (touching[k] && slots_of(k, a, b)) ++mine[std::min(a, b)];
+#pragma omp barrier
+#pragma omp single
+      {
+        // Bucket i starts after all the pairs of the buckets before it; thread t's pairs in
+        // it after those of the threads before t.
+        std::uint32_t at = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+          kept_start[i] = at;
+          for (std::size_t u = 0; u < team; ++u) {
+            const std::uint32_t count = place[u][i];
+            place[u][i] = at;
+            at += count;
+          }
+        }
+        kept_start[n] = at;
+        kept_other.resize(at);
+        kept.x.resize(at);
+        kept.y.resize(at);
+        kept.z.resize(at);
+      }
+      for (std::size_t k = k_begin; k < k_end; ++k) {
+        if (!touching[k] || !slots_of(k, a, b)) continue;
+        const double sign = a < b ? 1.0 : -1.0;  // the spring is seen from the lower slot now
+        const std::uint32_t q = mine[std::min(a, b)]++;
+        kept_other[q] = std::max(a, b);
+        kept.x[q] = static_cast<float>(sign * history.x[k]);
+        kept.y[q] = static_cast<float>(sign * history.y[k]);
+        kept.z[q] = static_cast<float>(sign * history.z[k]);
+      }
     }
   }
 
@@ -268,7 +301,6 @@ void build_list(NeighbourList& nl, const Particles& p, CellGrid& grid, bool forw
   const double *x = p.position.x.data(), *y = p.position.y.data(), *z = p.position.z.data();
   const double* radius = p.radius.data();
   const double skin_ = nl.skin;
-  const int threads = omp_get_max_threads();
   // Each thread's partners in its own cache line: the vectors' end pointers, written at every
   // push_back, shared one line before, and the two threads' builds ran slower than one's.
   struct alignas(64) Local {

@@ -72,20 +72,31 @@ void WallContacts::rebuild(const Particles& p, const Mill* mill, const MillLiner
                          [&](std::uint32_t a, std::int64_t v) { return ball_id[a] < v; });
     return it != by_id.end() && ball_id[*it] == id ? static_cast<std::int64_t>(*it) : -1;
   };
-  std::vector<int> next_part(next.size() * slots, -1);
-  std::vector<Vec3> next_history(next.size() * slots, Vec3{});
-  std::vector<std::int64_t> next_id(next.size());
-  for (std::size_t c = 0; c < next.size(); ++c) {
+  // The new arrays in the spares the last rebuild left (allocated only when the list grows:
+  // a fresh pair of value-initialised arrays per rebuild was a quarter of this function's time),
+  // each candidate's slots written once, in parallel.
+  const std::size_t m = next.size();
+  spare_part_.resize(m * slots);
+  spare_history_.resize(m * slots);
+  std::vector<std::int64_t> next_id(m);
+  int* const new_part = spare_part_.data();
+  Vec3* const new_history = spare_history_.data();
+#pragma omp parallel for schedule(static)
+  for (std::size_t c = 0; c < m; ++c) {
     next_id[c] = p.id[next[c]];
     const std::int64_t old = old_slot(next_id[c]);
-    if (old < 0) continue;
-    std::copy_n(part.begin() + old * slots, slots, next_part.begin() + c * slots);
-    std::copy_n(history.begin() + old * slots, slots, next_history.begin() + c * slots);
+    if (old < 0) {
+      std::fill_n(new_part + c * slots, slots, -1);
+      std::fill_n(new_history + c * slots, slots, Vec3{});
+    } else {
+      std::copy_n(part.begin() + old * slots, slots, new_part + c * slots);
+      std::copy_n(history.begin() + old * slots, slots, new_history + c * slots);
+    }
   }
   ball.swap(next);
   ball_id.swap(next_id);
-  part.swap(next_part);
-  history.swap(next_history);
+  part.swap(spare_part_);
+  history.swap(spare_history_);
 }
 
 }  // namespace millsim

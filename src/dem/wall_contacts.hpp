@@ -53,6 +53,10 @@ class WallContacts {
                const std::vector<PlaneWall>& planes, double margin);
 
   std::size_t size() const { return ball.size(); }
+
+ private:
+  std::vector<int> spare_part_;  // the arrays of the rebuild before last, reused
+  std::vector<Vec3> spare_history_;
 };
 
 }  // namespace millsim
