@@ -31,9 +31,22 @@ CoupledSettings coupled_settings(const Case& c) {
   s.deposition_every = c.coupling.deposition_every;
   s.two_way = c.model == "two_way";
   s.cell_size = c.fluid.cell_size;
+  s.mill_frame = c.fluid.frame == "mill";
   s.turning = turning_schedule(c);
   s.exchange = coupling_settings(c);
   return s;
+}
+
+// The volume the slurry's fill fraction is a share of: the mill less the lifters' steel and the
+// closed liners' (their enclosed volume); with an open liner, whose steel the mesh alone does
+// not bound, the fluid's open volume (as the pure-VOF driver does).
+double fluid_mill_volume(const Case& c, const DemSolver& dem, const FlowSolver& flow) {
+  double volume = mill_volume(c);
+  for (const Liner& l : dem.liners()) {
+    if (l.mesh().boundary_edge_count() > 0) return flow.open_volume();
+    volume -= enclosed_volume(l.mesh());
+  }
+  return volume;
 }
 
 }  // namespace
@@ -46,7 +59,7 @@ CoupledFluid::CoupledFluid(const Case& c, DemSolver& dem)
   if (dem.particles().size() == 0) return;  // a restart: the checkpoint fills in the state
   // The slurry fills the voids of the charge as inserted, then a pool: its volume is
   // slurry.fill_fraction of the mill volume.
-  solver.start(c.slurry.fill_fraction * mill_volume(c));
+  solver.start(c.slurry.fill_fraction * fluid_mill_volume(c, dem, solver.flow()));
 }
 
 void CoupledFluid::after_fluid_step(double dt, bool averaging) {
@@ -65,7 +78,9 @@ void CoupledFluid::after_fluid_step(double dt, bool averaging) {
 void CoupledFluid::write_frame(const std::filesystem::path& dir) {
   if (!config.output.vtk) return;
   char name[64];
-  std::snprintf(name, sizeof name, "fluid_%06llu.vti",
+  // A fluid in the mill frame is written on its grid turned back to the lab (a structured grid).
+  std::snprintf(name, sizeof name,
+                solver.flow().rotating_frame() ? "fluid_%06llu.vts" : "fluid_%06llu.vti",
                 static_cast<unsigned long long>(fluid_frames.size()));
   write_fluid_image((dir / "vtk" / name).string(), solver.flow(),
                     &solver.exchange().solid_fraction());
@@ -97,6 +112,8 @@ void CoupledFluid::add_summary(nlohmann::json& j, double segment_wall_time) cons
   j["slurry_fill_fraction"] = config.slurry.fill_fraction;
   j["turbulence"] = config.fluid.turbulence;
   j["drag_law"] = config.coupling.drag;
+  j["fluid_frame"] = config.fluid.frame;
+  j["mill_start_s"] = solver.turning().start;
   j["slurry_mass_error_rel"] =
       r.initial_slurry_volume > 0.0
           ? std::abs(f.slurry_volume() - r.initial_slurry_volume) / r.initial_slurry_volume
@@ -131,6 +148,12 @@ void CoupledFluid::add_summary(nlohmann::json& j, double segment_wall_time) cons
       "time-averaged torque the drive supplies: minus the charge's torque on the mill plus the "
       "fluid's (from its angular-momentum balance less the particles' torque on it, "
       "docs/coupling.md section 7)";
+  j["definitions"]["fluid_frame"] =
+      "frame the fluid was solved in: lab, or mill (turning with the mill, the particles turned "
+      "into it for the exchange, docs/coupling.md section 9)";
+  j["definitions"]["mill_start_s"] =
+      "time the mill starts turning: time.settle, or in the mill frame the first fluid step's "
+      "start from it";
   j["definitions"]["void_fraction_clipped_volume"] =
       "largest solid volume (m^3) removed in one coupling step by bounding eps below at "
       "coupling.min_fluid_fraction";

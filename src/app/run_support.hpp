@@ -73,9 +73,19 @@ inline std::string duration_text(double seconds) {
 }
 
 // The mill is at rest until time.settle, then turns at mill.speed: the DEM's, the fluid's and
-// the coupled fluid's mill alike.
+// the coupled fluid's mill alike. The coupled models with the fluid in the mill frame start
+// the mill at the first fluid step's start from time.settle, so that the fluid's frame turns
+// exactly with the DEM's walls (docs/coupling.md section 9); the start is then a whole number
+// of DEM steps, the same double as the DEM's time there.
 inline TurningSchedule turning_schedule(const Case& c) {
-  return {c.time.settle, c.mill.angular_velocity};
+  double start = c.time.settle;
+  if (model_is_coupled(c.model) && c.fluid.frame == "mill" && c.time.dem_step > 0.0) {
+    const double interval = c.time.coupling_interval * c.time.dem_step;
+    const auto intervals = static_cast<std::uint64_t>(std::ceil(start / interval - 1e-9));
+    start = static_cast<double>(intervals * static_cast<std::uint64_t>(c.time.coupling_interval)) *
+            c.time.dem_step;
+  }
+  return {start, c.mill.angular_velocity};
 }
 
 inline nlohmann::json optional_json(const std::optional<double>& v) {

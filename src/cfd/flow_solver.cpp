@@ -937,10 +937,11 @@ FrameTurn FlowSolver::to_lab() const {
 void FlowSolver::set_frame_rate(double omega) {
   if (!options_.rotating_frame)
     throw std::logic_error("set_frame_rate: the solver is in the lab frame");
-  // The coupling's eps and drag are written for the lab frame (docs/fluid.md, "Limits").
-  if (porous_ || exchange_)
-    throw std::logic_error("set_frame_rate: the rotating frame does not take a dispersed phase");
   if (omega == frame_rate_) return;
+  // With particles (docs/coupling.md section 9) eps is the frame's; the impulse below leaves the
+  // drag no time to act, so its implicit exchange must not enter the projection.
+  if (exchange_)
+    throw std::logic_error("set_frame_rate: clear the momentum exchange before a change of rate");
   // The lab velocity is continuous: u_rel -= d(omega) z x q, i.e. u_x += d q_y, u_y -= d q_x.
   const double change = omega - frame_rate_;
   frame_rate_ = omega;

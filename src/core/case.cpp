@@ -50,8 +50,8 @@ Schema build_schema() {
   s.add_table_array("mill.liner",
                     "liners from STL triangle meshes, one [[mill.liner]] table per file, fixed in "
                     "the mill frame (they turn with the mill) beside the analytic shell, ends and "
-                    "lifters (docs/geometry.md); for now model = \"vof\" only (the DEM's wall "
-                    "stage does not see meshes yet)");
+                    "lifters (docs/geometry.md), in every model (the fluid sees them in the mill "
+                    "frame: docs/fluid.md, docs/coupling.md section 9)");
   s.add_file("mill.liner.file",
              "STL file (ASCII or binary), relative to the case file's folder; facet normals "
              "(vertex order) point out of the steel");
@@ -126,7 +126,10 @@ Schema build_schema() {
              "DEM time step as a fraction of the Rayleigh time (used when time.dem_step is "
              "not given)",
              0.2, between(0.0, 1.0, false, true));
-  s.add_real("time.settle", "s", "the mill starts turning at this time", 0.0, non_negative());
+  s.add_real("time.settle", "s",
+             "the mill starts turning at this time (the coupled models with the fluid in the "
+             "mill frame: at the first fluid step's start from it, docs/coupling.md section 9)",
+             0.0, non_negative());
   s.add_integer("time.coupling_interval",
                 "DEM steps per fluid step of the coupled models (the fluid step is this times "
                 "time.dem_step)",
@@ -179,7 +182,8 @@ Schema build_schema() {
   s.add_string(
       "fluid.frame",
       "frame the fluid is solved in: lab, or mill (turning with the mill, where the "
-      "lifters are at rest; docs/fluid.md); auto = mill for model = vof with lifters, else lab",
+      "lifters are at rest; docs/fluid.md, docs/coupling.md section 9); auto = mill with "
+      "lifters or liners, else lab",
       "auto", {"auto", "lab", "mill"});
   s.add_real("fluid.courant", "", "Courant limit of the adaptive fluid step", 0.4,
              between(0.0, 1.0, false, true));
@@ -246,7 +250,8 @@ FluidSpec fluid_spec(const CaseFile& f, Case& c) {
   const std::string frame = f.string("fluid.frame");
   const bool walls_turn_in_the_fluid = c.mill.lifter_count > 0 || !c.mill.liners.empty();
   fl.frame =
-      frame == "auto" ? (walls_turn_in_the_fluid && c.model == "vof" ? "mill" : "lab") : frame;
+      frame == "auto" ? (walls_turn_in_the_fluid && model_has_fluid(c.model) ? "mill" : "lab")
+                      : frame;
   fl.courant = f.real("fluid.courant");
   fl.max_step = f.real("fluid.max_step");
   fl.pressure_tolerance = f.real("fluid.pressure_tolerance");
@@ -275,14 +280,6 @@ FluidSpec fluid_spec(const CaseFile& f, Case& c) {
        << 0.25 * std::min(c.mill.radius, c.mill.length) << " m)";
     f.fail(has_cells ? "fluid.cells" : "fluid.cell_size", os.str());
   }
-  if (fl.frame == "mill" && model_is_coupled(c.model))
-    f.fail("fluid.frame",
-           "lab or auto for the coupled models (the particles move in the lab frame; the mill "
-           "frame is for model = \"vof\")");
-  if (c.mill.lifter_count > 0 && model_is_coupled(c.model))
-    f.fail("mill.lifters.count",
-           "0 for the coupled models (lifters in the fluid need the mill frame, which only "
-           "model = \"vof\" has)");
   if (!c.mill.liners.empty() && fl.frame == "lab")
     f.fail("fluid.frame",
            "mill or auto with [[mill.liner]] (liners are solved at rest in the mill frame, "
@@ -324,10 +321,7 @@ void read_liners(const CaseFile& f, Case& c) {
       if (other.part == l.part) f.fail(key + "part", "a part name no other liner has");
     c.mill.liners.push_back(l);
   }
-  if (count > 0 && model_is_coupled(c.model))
-    f.fail("model",
-           "\"vof\" or \"dem\" with [[mill.liner]]: the coupled models' fluid would need the "
-           "mill frame for the particles, so one_way and two_way refuse them (docs/geometry.md)");
+
   if (count > max_dem_liners && model_has_particles(c.model))
     f.fail("mill.liner[" + std::to_string(max_dem_liners) + "].file",
            "at most " + std::to_string(max_dem_liners) +

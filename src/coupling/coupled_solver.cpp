@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "cfd/pressure_solver.hpp"
@@ -16,6 +17,19 @@ namespace {
 FlowOptions with_step(FlowOptions o, double fluid_step) {
   o.max_step = std::max(o.max_step, fluid_step);
   return o;
+}
+
+// The fluid's walls: the turning shell and ends in the lab; in the mill frame the shell, ends
+// and lifters at rest, with the DEM's liners when it has any.
+std::unique_ptr<WallShape> fluid_wall(const Mill& mill, const DemSolver& dem, bool mill_frame) {
+  if (!mill_frame) {
+    if (mill.lifter_count() > 0 || !dem.liners().empty())
+      throw std::invalid_argument(
+          "coupled solver: lifters and liners need the fluid in the mill frame");
+    return std::make_unique<MillWall>(mill);
+  }
+  if (dem.liners().empty()) return std::make_unique<MillFrameWall>(mill);
+  return std::make_unique<MillFrameLinerWall>(mill, dem.liners());
 }
 
 }  // namespace
@@ -45,14 +59,22 @@ CoupledSolver::CoupledSolver(DemSolver& dem, const MillSpec& mill, const FluidPr
     : dem_(dem),
       settings_(settings),
       mill_(mill),
-      wall_(mill_),
-      flow_(grid_around(wall_, settings.cell_size), wall_, fluid,
+      wall_(fluid_wall(mill_, dem, settings.mill_frame)),
+      flow_(grid_around(*wall_, settings.cell_size), *wall_, fluid,
             with_step(flow_options, settings.coupling_interval * dem.time_step())),
       exchange_(flow_, settings.exchange, particle_diameter),
-      stage_coupling_(timers_.stage("coupling_and_fluid")) {}
+      stage_coupling_(timers_.stage("coupling_and_fluid")) {
+  if (settings.mill_frame != flow_options.rotating_frame)
+    throw std::invalid_argument("coupled solver: the fluid's frame and the settings disagree");
+}
+
+FrameMotion CoupledSolver::frame() const {
+  if (!settings_.mill_frame || !dem_.mill()) return {};
+  return FrameMotion::turned(dem_.mill()->angle(), dem_.mill()->angular_velocity());
+}
 
 void CoupledSolver::start(double slurry_volume) {
-  exchange_.start(dem_.particles());
+  exchange_.start(dem_.particles(), frame());
   flow_.fill_volume(slurry_volume);
   record_.initial_slurry_volume = flow_.slurry_volume();
 }
@@ -67,16 +89,18 @@ void CoupledSolver::step(Observer& observer, std::uint64_t end_step) {
     ScopedStage timing(timers_, stage_coupling_);
     // The fluid steps from the interval's start, in the mill turned as it was then.
     const double t0 = dem_.time() - dt;
-    settings_.turning.turn(mill_, t0);
+    turn_frame(settings_.turning.turn(mill_, t0));
     flow_.set_time(t0);
     const double volume_before = flow_.slurry_volume();
     // 2. Deposition: the mean deposit gives eps, and with u^n the drag coefficients and the
-    //    fluid's implicit momentum source.
-    exchange_.exchange_to_fluid(dem_.particles(), dt);
+    //    fluid's implicit momentum source; in the mill frame, of the particles turned into it
+    //    at the interval's end.
+    const FrameMotion at_end = frame();
+    exchange_.exchange_to_fluid(dem_.particles(), dt, at_end);
     // 3. The fluid step.
     const FlowStepInfo info = fluid_step_over(dt);
-    // 4. Interpolation: u^{n+1} and p^{n+1} at the particles give their forces.
-    exchange_.forces_on_particles(dem_.particles());
+    // 4. Interpolation: u^{n+1} and p^{n+1} at the particles give their forces (in the lab).
+    exchange_.forces_on_particles(dem_.particles(), at_end);
     // 5. The forces held over the next interval (two-way).
     hold_forces();
     add_to_record(info, dt, volume_before);
@@ -93,13 +117,24 @@ bool CoupledSolver::dem_sub_cycle(Observer& observer, std::uint64_t end_step) {
     const std::uint64_t step = dem_.step_count();
     if (step % every == 0) {
       ScopedStage timing(timers_, stage_coupling_);
-      exchange_.deposit(dem_.particles());
+      exchange_.deposit(dem_.particles(), frame());
     }
     // The interval's last DEM step is observed after the fluid step.
     if (step % interval() == 0) return true;
     observer.after_dem_step(dem_);
     if (step >= end_step) return false;
   }
+}
+
+// In the mill frame the fluid's frame turns at the mill's rate from the fluid step's start
+// (docs/coupling.md section 9). A change of rate (the start) jumps the relative velocity and
+// projects it once: without the momentum exchange, which an impulse leaves no time to act, and
+// the next exchange's kept smoothed velocity is recomputed.
+void CoupledSolver::turn_frame(double omega) {
+  if (!settings_.mill_frame || omega == flow_.frame_rate()) return;
+  flow_.clear_momentum_exchange();
+  flow_.set_frame_rate(omega);
+  exchange_.forget_smoothed_velocity();
 }
 
 FlowStepInfo CoupledSolver::fluid_step_over(double dt) {

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "cfd/embedded_wall.hpp"
@@ -30,7 +31,11 @@ struct CoupledSettings {
   int deposition_every = 10;    // DEM steps between deposits; divides coupling_interval
   bool two_way = true;          // false: the fluid's forces are not applied to the charge
   double cell_size = 0.005;     // m, the fluid grid's
-  TurningSchedule turning;      // the mill's, the same as the DEM's
+  // The fluid in the mill's frame (FlowOptions::rotating_frame must say the same): its walls
+  // (shell, ends, lifters and the DEM's liners) at rest, the particles turned into it for the
+  // exchange (docs/coupling.md section 9).
+  bool mill_frame = false;
+  TurningSchedule turning;  // the mill's, the same as the DEM's
   CouplingSettings exchange;
 };
 
@@ -63,7 +68,8 @@ class CoupledSolver {
   };
 
   // `dem` is kept by reference and must outlive the solver. With particles in `dem` the fluid
-  // fraction starts from them; with none (a restart) the checkpoint fills in the state.
+  // fraction starts from them; with none (a restart) the checkpoint fills in the state. In the
+  // mill frame the fluid's walls take the DEM's liners (set them on `dem` first).
   CoupledSolver(DemSolver& dem, const MillSpec& mill, const FluidProperties& fluid,
                 const FlowOptions& flow_options, const CoupledSettings& settings,
                 double particle_diameter);
@@ -81,8 +87,11 @@ class CoupledSolver {
   std::uint64_t interval() const { return static_cast<std::uint64_t>(settings_.coupling_interval); }
   double fluid_step() const { return settings_.coupling_interval * dem_.time_step(); }
   bool two_way() const { return settings_.two_way; }
+  const TurningSchedule& turning() const { return settings_.turning; }
   const DemSolver& dem() const { return dem_; }
   const Mill& fluid_mill() const { return mill_; }
+  // The fluid's frame as the particles see it now (the lab, or the DEM mill's angle and rate).
+  FrameMotion frame() const;
   const FlowSolver& flow() const { return flow_; }
   const FluidCoupling& exchange() const { return exchange_; }
   const CoupledRecord& record() const { return record_; }
@@ -98,6 +107,7 @@ class CoupledSolver {
  private:
   // The stages of step(), in the order they run.
   bool dem_sub_cycle(Observer& observer, std::uint64_t end_step);  // true: the interval is full
+  void turn_frame(double omega);
   FlowStepInfo fluid_step_over(double dt);
   void hold_forces();
   void add_to_record(const FlowStepInfo& info, double dt, double volume_before);
@@ -105,7 +115,7 @@ class CoupledSolver {
   DemSolver& dem_;
   CoupledSettings settings_;
   Mill mill_;  // the fluid's copy, turned with the DEM's schedule at each fluid step
-  MillWall wall_;
+  std::unique_ptr<WallShape> wall_;  // turning with mill_ in the lab, at rest in the mill frame
   FlowSolver flow_;
   FluidCoupling exchange_;
   CoupledRecord record_;

@@ -44,7 +44,7 @@ FluidCoupling::FluidCoupling(FlowSolver& flow, const CouplingSettings& settings,
 // nominal particle's volume), each thread into its own array: integer sums do not depend on
 // the order of the additions, so the result is the same bit for bit for any thread count.
 // (Atomic adds to one array cost 3.2 ms per deposit of the quick case's 8,307 balls.)
-void FluidCoupling::deposit(const Particles& particles) {
+void FluidCoupling::deposit(const Particles& particles, const FrameMotion& frame) {
   ScopedStage timer(timers_, stage_deposit_);
   const std::size_t n = particles.size();
   const int m = kernel_.sample_count();
@@ -62,7 +62,7 @@ void FluidCoupling::deposit(const Particles& particles) {
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < n; ++p) {
       std::size_t cells[29];
-      kernel_.point_cells(particles.position[p], particles.radius[p], cells);
+      kernel_.point_cells(frame_position(frame, particles.position[p]), particles.radius[p], cells);
       const auto share =
           static_cast<std::int64_t>(std::llround(sphere_volume(particles.radius[p]) * per_point));
       for (int k = 0; k < m; ++k) mine[cells[k]] += share;
@@ -119,22 +119,23 @@ void FluidCoupling::keep_solid_fraction(const std::vector<double>& eps) {
   for (std::ptrdiff_t c = 0; c < cells; ++c) solid_fraction_[c] = 1.0 - eps[c];
 }
 
-void FluidCoupling::start(const Particles& particles) {
+void FluidCoupling::start(const Particles& particles, const FrameMotion& frame) {
   for (std::vector<std::int64_t>& units : volume_units_) std::fill(units.begin(), units.end(), 0);
   samples_ = 0;
-  deposit(particles);
+  deposit(particles, frame);
   std::vector<double> eps;
   last_.clipped_volume = fluid_fraction_of(take_mean_deposit(), eps);
   keep_solid_fraction(eps);
   flow_.start_fluid_fraction(eps);
 }
 
-void FluidCoupling::locate(const Particles& particles) {
+void FluidCoupling::locate(const Particles& particles, const FrameMotion& frame) {
   const std::size_t n = particles.size(), m = static_cast<std::size_t>(kernel_.sample_count());
   point_cells_.resize(n * m);
 #pragma omp parallel for schedule(static)
   for (std::size_t p = 0; p < n; ++p)
-    kernel_.point_cells(particles.position[p], particles.radius[p], &point_cells_[p * m]);
+    kernel_.point_cells(frame_position(frame, particles.position[p]), particles.radius[p],
+                        &point_cells_[p * m]);
   // The points by cell (a counting sort, stable: particle-major within each cell).
   const std::size_t cells = flow_.grid().cell_count();
   cell_points_.assign(cells + 1, 0);
@@ -187,14 +188,16 @@ std::vector<double> FluidCoupling::face_component_at_particles(const std::vector
   return cell_field_at_particles(kernel_.to_cells(faces, d));
 }
 
-FlowStepInfo FluidCoupling::advance(const Particles& particles, double dt) {
-  exchange_to_fluid(particles, dt);
+FlowStepInfo FluidCoupling::advance(const Particles& particles, double dt,
+                                    const FrameMotion& frame) {
+  exchange_to_fluid(particles, dt, frame);
   const FlowStepInfo info = step_fluid(dt);
-  forces_on_particles(particles);
+  forces_on_particles(particles, frame);
   return info;
 }
 
-void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt) {
+void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt,
+                                      const FrameMotion& frame) {
   const std::size_t n = particles.size();
   const FluidGrid& g = flow_.grid();
   const double h3 = g.cell_volume();
@@ -203,11 +206,11 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt) {
   std::vector<double> eps_new;
   {
     // 1. The interval's mean deposit gives eps at its end.
-    if (samples_ == 0) deposit(particles);
+    if (samples_ == 0) deposit(particles, frame);
     ScopedStage timer(timers_, stage_deposit_);
     last_.clipped_volume = fluid_fraction_of(take_mean_deposit(), eps_new);
     keep_solid_fraction(eps_new);
-    locate(particles);
+    locate(particles, frame);
   }
   // 1b. The fluid's eps follows the particles' eps through a first-order filter (implicit
   //     Euler over dt): it keeps the charge's motion and removes the contact-scale jitter
@@ -231,6 +234,12 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt) {
                                       : face_component_at_particles(flow_.velocity()[d], d);
     const std::vector<double> alpha = cell_field_at_particles(flow_.slurry_fraction());
     const std::vector<double> eps = sample_located(eps_new);
+    // The particles' velocities relative to the fluid's frame (the lab's own in the lab).
+    frame_velocity_.resize(n);
+#pragma omp parallel for schedule(static)
+    for (std::size_t p = 0; p < n; ++p)
+      frame_velocity_[p] = frame_velocity(frame, frame_position(frame, particles.position[p]),
+                                          particles.velocity[p]);
     drag_coefficient_.resize(n);
 #pragma omp parallel for schedule(static)
     for (std::size_t p = 0; p < n; ++p) {
@@ -240,7 +249,7 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt) {
       in.diameter = 2.0 * particles.radius[p];
       in.fluid_density = a * fluid.slurry_density + (1.0 - a) * fluid.air_density;
       in.fluid_viscosity = a * fluid.slurry_viscosity + (1.0 - a) * fluid.air_viscosity;
-      in.slip_speed = norm(Vec3{u[0][p], u[1][p], u[2][p]} - particles.velocity[p]);
+      in.slip_speed = norm(Vec3{u[0][p], u[1][p], u[2][p]} - frame_velocity_[p]);
       drag_coefficient_[p] = drag_coefficient(settings_.drag, in);
     }
     FaceField beta = make_face_field(g), beta_v = make_face_field(g);
@@ -249,7 +258,7 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt) {
     for (int d = -1; d < 3; ++d) {
       std::fill(cell.begin(), cell.end(), 0.0);
       for (std::size_t p = 0; p < n; ++p)
-        per_particle[p] = drag_coefficient_[p] * (d < 0 ? 1.0 : particles.velocity[p][d]);
+        per_particle[p] = drag_coefficient_[p] * (d < 0 ? 1.0 : frame_velocity_[p][d]);
       deposit_located(per_particle, cell);
       kernel_.smooth(cell);
       for (double& v : cell) v /= h3;
@@ -326,7 +335,7 @@ FlowStepInfo FluidCoupling::step_fluid(double dt) {
   return info;
 }
 
-void FluidCoupling::forces_on_particles(const Particles& particles) {
+void FluidCoupling::forces_on_particles(const Particles& particles, const FrameMotion& frame) {
   const std::size_t n = particles.size();
   const FluidGrid& g = flow_.grid();
   const double h3 = g.cell_volume();
@@ -374,23 +383,27 @@ void FluidCoupling::forces_on_particles(const Particles& particles) {
 #pragma omp parallel for schedule(static)
     for (std::size_t q = 0; q < n; ++q) {
       // u_p already counts only the momentum-carrying part of the kernel; v_p gets the same
-      // share, so that the drag on the particles is exactly minus the fluid's source.
-      const Vec3& v = particles.velocity[q];
+      // share, so that the drag on the particles is exactly minus the fluid's source. Both are
+      // relative to the fluid's frame; the force goes back to the lab.
+      const Vec3 x = frame_position(frame, particles.position[q]);
+      const Vec3 v = frame_velocity(frame, x, particles.velocity[q]);
       const Vec3 slip{u[0][q] - share[0][q] * v.x, u[1][q] - share[1][q] * v.y,
                       u[2][q] - share[2][q] * v.z};
       drags_[q] = drag_coefficient_[q] * slip;
       pressures_[q] =
           -sphere_volume(particles.radius[q]) * Vec3{grad_p[0][q], grad_p[1][q], grad_p[2][q]};
-      forces_[q] = drags_[q] + pressures_[q];
+      forces_[q] = frame_vector_to_lab(frame, drags_[q] + pressures_[q]);
     }
-    // The totals in the particles' order (the same sums on any thread count).
+    // The totals in the particles' order (the same sums on any thread count), in the fluid's
+    // frame; a turn about z keeps the z torques.
     for (std::size_t q = 0; q < n; ++q) {
       const Vec3 drag = drags_[q];
       const Vec3 pressure = pressures_[q];
+      const Vec3 x = frame_position(frame, particles.position[q]);
       last_.drag_on_particles += drag;
       last_.pressure_on_particles += pressure;
-      last_.drag_torque_z += cross(particles.position[q], drag).z;
-      last_.pressure_torque_z += cross(particles.position[q], pressure).z;
+      last_.drag_torque_z += cross(x, drag).z;
+      last_.pressure_torque_z += cross(x, pressure).z;
     }
     for (int d = 0; d < 3; ++d) {
       double source = 0.0;

@@ -15,6 +15,7 @@
 #include "core/timers.hpp"
 #include "core/vec3.hpp"
 #include "coupling/drag.hpp"
+#include "coupling/frame_kernels.hpp"
 #include "coupling/particle_grid.hpp"
 #include "dem/particles.hpp"
 
@@ -44,29 +45,37 @@ class FluidCoupling {
  public:
   FluidCoupling(FlowSolver& flow, const CouplingSettings& settings, double particle_diameter);
 
+  // Every stage takes the fluid's frame as the particles see it at that instant (the lab by
+  // default; a lifter mill's fluid turns with the mill: positions and velocities are turned into
+  // it and the forces back, docs/coupling.md section 9).
+
   // One sample of the particles' volume for the interval's mean.
-  void deposit(const Particles& particles);
+  void deposit(const Particles& particles, const FrameMotion& frame = {});
   // The fluid fraction now from the particles alone (no mean), and the same set as the fluid's
   // present state: call before the slurry is filled.
-  void start(const Particles& particles);
+  void start(const Particles& particles, const FrameMotion& frame = {});
 
   // The end of an interval of length dt, the three stages below in their order: eps from the
   // samples since the last call, the exchange, the fluid step(s) and the forces on the
   // particles (forces()). CoupledSolver::step calls the stages one by one.
-  FlowStepInfo advance(const Particles& particles, double dt);
+  FlowStepInfo advance(const Particles& particles, double dt, const FrameMotion& frame = {});
 
   // Stage "deposition": the interval's mean deposit gives the particles' eps and the fluid's
   // filtered eps; with the fluid state u^n, the drag coefficients K_p and the fluid's implicit
   // momentum source (docs/coupling.md sections 1, 4 and 5).
-  void exchange_to_fluid(const Particles& particles, double dt);
+  void exchange_to_fluid(const Particles& particles, double dt, const FrameMotion& frame = {});
   // Stage "fluid": one fluid step of dt, or equal sub-steps if its stability limit is below
   // dt, with eps going linearly from the last step's value to the new one.
   FlowStepInfo step_fluid(double dt);
   // Stage "interpolation": u^{n+1} (the mean over the sub-steps) and p^{n+1} at the particles
   // give the force on each particle (forces()) and the exchange's totals (last()).
-  void forces_on_particles(const Particles& particles);
+  void forces_on_particles(const Particles& particles, const FrameMotion& frame = {});
+  // The fluid's velocity was changed outside a step (a change of its frame's rate): the kept
+  // smoothed velocity no longer holds.
+  void forget_smoothed_velocity() { smoothed_velocity_valid_ = false; }
 
-  // Per particle slot, at the positions of the last advance(): drag plus pressure force.
+  // Per particle slot, at the positions of the last advance(), in the lab: drag plus pressure
+  // force. The totals of last() are in the fluid's frame (their z torques are the lab's).
   const std::vector<Vec3>& forces() const { return forces_; }
   const ExchangeTotals& last() const { return last_; }
   const ParticleGrid& particle_grid() const { return kernel_; }
@@ -82,7 +91,7 @@ class FluidCoupling {
  private:
   void keep_solid_fraction(const std::vector<double>& eps);
   // Cells of every particle's sample points, found once per advance().
-  void locate(const Particles& particles);
+  void locate(const Particles& particles, const FrameMotion& frame);
   void deposit_located(const std::vector<double>& per_particle, std::vector<double>& field) const;
   std::vector<double> sample_located(const std::vector<double>& smoothed) const;
   // Smoothed cell field of component d of a face field, sampled at the particles.
@@ -112,6 +121,7 @@ class FluidCoupling {
   std::array<std::vector<double>, 3> smoothed_velocity_;
   bool smoothed_velocity_valid_ = false;
   std::vector<double> drag_coefficient_;
+  std::vector<Vec3> frame_velocity_;  // v_rel of each particle at the last exchange_to_fluid
   std::array<std::vector<double>, 3> momentum_share_;
   FaceField beta_, beta_v_;        // the last exchange per unit volume: beta_f and beta_f v_f
   std::vector<double> eps_fluid_;  // the fluid's eps at the end of the interval (filtered)
