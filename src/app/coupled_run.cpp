@@ -113,6 +113,7 @@ void CoupledFluid::add_summary(nlohmann::json& j, double segment_wall_time) cons
   j["turbulence"] = config.fluid.turbulence;
   j["drag_law"] = config.coupling.drag;
   j["fluid_frame"] = config.fluid.frame;
+  j["lifters"] = config.mill.lifter_count;
   j["mill_start_s"] = solver.turning().start;
   j["slurry_mass_error_rel"] =
       r.initial_slurry_volume > 0.0

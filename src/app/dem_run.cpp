@@ -288,7 +288,8 @@ void write_frame(RunState& r) {
   write_particles_vtp((r.dir / "vtk" / name).string(), r.solver.particles());
   r.particle_frames.emplace_back(r.solver.time(), name);
   std::snprintf(name, sizeof name, "mill_%06llu.vtp", static_cast<unsigned long long>(k));
-  write_surface_vtp((r.dir / "vtk" / name).string(), mill_surface_mesh(*r.solver.mill()));
+  write_surface_vtp((r.dir / "vtk" / name).string(),
+                    mill_surface_mesh(*r.solver.mill(), r.solver.liners()));
   r.mill_frames.emplace_back(r.solver.time(), name);
   write_pvd((r.dir / "vtk" / "particles.pvd").string(), r.particle_frames);
   write_pvd((r.dir / "vtk" / "mill.pvd").string(), r.mill_frames);

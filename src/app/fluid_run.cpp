@@ -312,17 +312,8 @@ void write_frame(FluidRunState& r) {
   write_fluid_image((r.dir / "vtk" / name).string(), f, nullptr);
   r.fluid_frames.emplace_back(f.time(), name);
   std::snprintf(name, sizeof name, "mill_%06llu.vtp", static_cast<unsigned long long>(k));
-  SurfaceMesh walls = mill_surface_mesh(r.mill);
-  for (const Liner& l : r.liners) {  // drawn where the mill's turn has them
-    const int first = static_cast<int>(walls.points.size());
-    for (int v = 0; v < l.mesh().vertex_count(); ++v)
-      walls.points.push_back(r.mill.to_lab_frame(l.mesh().vertex(v)));
-    for (int f = 0; f < l.mesh().facet_count(); ++f) {
-      const auto& t = l.mesh().facet(f);
-      walls.triangles.push_back({first + t[0], first + t[1], first + t[2]});
-    }
-  }
-  write_surface_vtp((r.dir / "vtk" / name).string(), walls);
+  // The liners drawn where the mill's turn has them.
+  write_surface_vtp((r.dir / "vtk" / name).string(), mill_surface_mesh(r.mill, r.liners));
   r.mill_frames.emplace_back(f.time(), name);
   write_pvd((r.dir / "vtk" / "fluid.pvd").string(), r.fluid_frames);
   write_pvd((r.dir / "vtk" / "mill.pvd").string(), r.mill_frames);

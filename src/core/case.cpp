@@ -179,12 +179,11 @@ Schema build_schema() {
                 "fluid step keeps within its stable step; 4 lets the Courant limit set the "
                 "step in the seed mill, 13-19 % faster, docs/performance.md)",
                 4, between(1, 50));
-  s.add_string(
-      "fluid.frame",
-      "frame the fluid is solved in: lab, or mill (turning with the mill, where the "
-      "lifters are at rest; docs/fluid.md, docs/coupling.md section 9); auto = mill with "
-      "lifters or liners, else lab",
-      "auto", {"auto", "lab", "mill"});
+  s.add_string("fluid.frame",
+               "frame the fluid is solved in: lab, or mill (turning with the mill, where the "
+               "lifters are at rest; docs/fluid.md, docs/coupling.md section 9); auto = mill with "
+               "lifters or liners, else lab",
+               "auto", {"auto", "lab", "mill"});
   s.add_real("fluid.courant", "", "Courant limit of the adaptive fluid step", 0.4,
              between(0.0, 1.0, false, true));
   s.add_real("fluid.max_step", "s", "largest fluid step", 1e-2, positive());
@@ -249,9 +248,9 @@ FluidSpec fluid_spec(const CaseFile& f, Case& c) {
   fl.turbulence_transport = f.string("fluid.turbulence_transport");
   const std::string frame = f.string("fluid.frame");
   const bool walls_turn_in_the_fluid = c.mill.lifter_count > 0 || !c.mill.liners.empty();
-  fl.frame =
-      frame == "auto" ? (walls_turn_in_the_fluid && model_has_fluid(c.model) ? "mill" : "lab")
-                      : frame;
+  fl.frame = frame == "auto"
+                 ? (walls_turn_in_the_fluid && model_has_fluid(c.model) ? "mill" : "lab")
+                 : frame;
   fl.courant = f.real("fluid.courant");
   fl.max_step = f.real("fluid.max_step");
   fl.pressure_tolerance = f.real("fluid.pressure_tolerance");

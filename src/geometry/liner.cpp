@@ -181,4 +181,18 @@ int Liner::contacts(const Vec3& centre, double radius, double angle, double omeg
   return n;
 }
 
+SurfaceMesh mill_surface_mesh(const Mill& mill, const std::vector<Liner>& liners) {
+  SurfaceMesh walls = mill_surface_mesh(mill);
+  for (const Liner& l : liners) {
+    const int first = static_cast<int>(walls.points.size());
+    for (int v = 0; v < l.mesh().vertex_count(); ++v)
+      walls.points.push_back(mill.to_lab_frame(l.mesh().vertex(v)));
+    for (int f = 0; f < l.mesh().facet_count(); ++f) {
+      const auto& t = l.mesh().facet(f);
+      walls.triangles.push_back({first + t[0], first + t[1], first + t[2]});
+    }
+  }
+  return walls;
+}
+
 }  // namespace millsim

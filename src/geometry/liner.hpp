@@ -66,6 +66,9 @@ Liner load_liner(const LinerSpec& spec, const std::string& base_dir, const Liner
 // "case.toml: mill.liner[0].file: /abs/lifters.stl: empty: no facets".
 std::vector<Liner> load_liners(const Case& c, const std::string& case_source = "");
 
+// The mill's surface at its current angle with the liners' facets, turned with it (VTK output).
+SurfaceMesh mill_surface_mesh(const Mill& mill, const std::vector<Liner>& liners);
+
 // Volume enclosed by a closed, outward-oriented mesh (the divergence theorem over its facets):
 // the steel of a liner made of closed bodies (bars). Meaningless for an open mesh.
 double enclosed_volume(const TriangleMesh& mesh);

@@ -1,5 +1,5 @@
-// The command line's contract for the coupled models (README.md: the coupled models, "Outputs"): one-way
-// leaves the charge bit-identical to pure DEM; a short two-way run writes every output with
+// The command line's contract for the coupled models (README.md: the coupled models, "Outputs"):
+// one-way leaves the charge bit-identical to pure DEM; a short two-way run writes every output with
 // no figure null; a stopped and resumed two-way run ends bit-identical to an uninterrupted
 // one.
 #include <gtest/gtest.h>
@@ -139,9 +139,11 @@ TEST(CliCoupled, BadCouplingInputIsRefusedInOneLine) {
        {std::string("--set coupling.drag=stokes"), std::string("--set coupling.sample_points=7"),
         std::string("--set coupling.deposition_every=7"),
         std::string("--set coupling.min_fluid_fraction=0"),
-        std::string("--set coupling.fluid_fraction_time=-1"), std::string("--set fluid.frame=mill"),
-        std::string("--set mill.lifters.count=4 --set mill.lifters.height=0.01 "
-                    "--set mill.lifters.width=0.01")}) {
+        std::string("--set coupling.fluid_fraction_time=-1"),
+        // Lifters need the fluid in the mill frame, where they are at rest (docs/coupling.md
+        // section 9).
+        std::string("--set fluid.frame=lab --set mill.lifters.count=4 "
+                    "--set mill.lifters.height=0.01 --set mill.lifters.width=0.01")}) {
     const fs::path out = s / "bad";
     const Result r =
         run("run " + source + "/cases/quick/two_way.toml --out " + out.string() + " " + bad);
@@ -150,6 +152,73 @@ TEST(CliCoupled, BadCouplingInputIsRefusedInOneLine) {
     const std::string key = bad.substr(6, bad.find('=') - 6);
     EXPECT_NE(r.output.find(key), std::string::npos) << r.output;
     EXPECT_FALSE(fs::exists(out / "summary.json"));
+  }
+}
+
+// The quick lifter mills, coarsened and shortened: the fluid in the mill frame, the particles
+// turned into it for the exchange (docs/coupling.md section 9). References: the exchange is exact
+// (Newton's third law, 1e-10 relative, as the smooth mill), the slurry volume is conserved (1e-10
+// per step, docs/validation.md section 16), and a stopped and resumed run ends bit-identical to
+// an uninterrupted one (equal state digests of the charge and the fluid, equal torque).
+std::string quick_lifter_args(const std::string& model, double end) {
+  std::ostringstream times;
+  times << " --set time.settle=0.05 --set time.end=" << end << " --set average.start=0.1"
+        << " --set output.every=0.05 --set output.checkpoint_every=0.05";
+  return source + "/cases/quick/" + model + ".toml --quiet --threads 2 " +
+         "--set fluid.cell_size=0.01 --set output.plots=false" + times.str();
+}
+
+void expect_exact_exchange(const nlohmann::json& sm) {
+  EXPECT_EQ(sm["status"], "complete");
+  EXPECT_EQ(sm["fluid_frame"], "mill");
+  EXPECT_EQ(sm["lost_particles"], 0);
+  EXPECT_LT(static_cast<double>(sm["slurry_mass_error_rel_max_step"]), 1e-10);
+  EXPECT_LT(static_cast<double>(sm["momentum_exchange_error_rel_max"]), 1e-10);
+  // The mill starts at the first fluid step from time.settle, at most one step later.
+  const double start = sm["mill_start_s"], step = sm["fluid_dt_s"];
+  EXPECT_GE(start, 0.05);
+  EXPECT_LT(start, 0.05 + step * (1.0 + 1e-9));
+  for (const char* key : {"torque_Nm", "torque_fluid_Nm", "torque_charge_Nm", "power_W"})
+    EXPECT_FALSE(sm[key].is_null()) << key;
+  EXPECT_GT(static_cast<double>(sm["torque_Nm"]), 0.0);
+}
+
+TEST(CliCoupled, TwoWayLifterMillConservesAndResumesBitIdentical) {
+  Scratch s;
+  const fs::path d = s / "lifters", stopped = s / "stopped";
+  const std::string args = quick_lifter_args("two_way_lifters", 0.2);
+  const Result r = run("run " + args + " --out " + d.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto sm = summary(d);
+  expect_exact_exchange(sm);
+  EXPECT_EQ(sm["lifters"], 8);
+  EXPECT_TRUE(fs::exists(d / "vtk/fluid_000000.vts"));
+  // Stop between coupling intervals after the mill's start, resume, compare.
+  const Result a = run("run " + args + " --out " + stopped.string() + " --stop-at 0.12");
+  ASSERT_EQ(a.code, 0) << a.output;
+  EXPECT_EQ(summary(stopped)["status"], "interrupted");
+  const Result b = run("resume " + stopped.string() + " --quiet --threads 2");
+  ASSERT_EQ(b.code, 0) << b.output;
+  const auto sr = summary(stopped);
+  EXPECT_EQ(sr["status"], "complete");
+  EXPECT_EQ(sr["state_digest"], sm["state_digest"]);
+  EXPECT_EQ(sr["fluid_state_digest"], sm["fluid_state_digest"]);
+  EXPECT_EQ(sr["torque_Nm"], sm["torque_Nm"]);
+}
+
+// The STL liner of cases/quick/two_way_liner.toml in both models of the coupling: its bars are
+// the DEM's mesh walls and the fluid's cut cells (docs/geometry.md section 8).
+TEST(CliCoupled, TwoWayAndOneWayRunWithAnStlLiner) {
+  Scratch s;
+  for (const char* model : {"two_way", "one_way"}) {
+    const fs::path d = s / model;
+    const Result r = run("run " + quick_lifter_args("two_way_liner", 0.14) +
+                         " --set model=" + model + " --out " + d.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    const auto sm = summary(d);
+    expect_exact_exchange(sm);
+    EXPECT_EQ(sm["model"], model);
+    EXPECT_TRUE(sm["torque_by_liner_Nm"].contains("lifters")) << sm.dump();
   }
 }
 

@@ -281,7 +281,6 @@ TEST(CliLiner, BadLinersAreOneLineAndWriteNothing) {
       {"units", liner("liners/l.stl", "m"), good_stl, "implausible units", ""},
       {"unit name", liner("liners/l.stl", "cm"), good_stl,
        "mill.liner[0].units = \"cm\": expected one of \"m\", \"mm\"", ""},
-      {"two_way", table, good_stl, "so one_way and two_way refuse them", "--set model=two_way"},
       {"lab", table, good_stl, "fluid.frame = \"lab\": expected mill or auto with [[mill.liner]]",
        "--set fluid.frame=lab"},
       {"set", table, good_stl, "cannot be changed with --set", "--set mill.liner[0].units=m"},

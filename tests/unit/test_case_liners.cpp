@@ -1,7 +1,7 @@
 // The case file's [[mill.liner]] tables (docs/geometry.md, section 4): parsed into the Case's
 // LinerSpecs with their defaults and the file resolved against the case file's folder; every
 // bad table a one-line error naming the source, the key (with its table index), the value and
-// what was expected; the models without liner support refuse them.
+// what was expected; the fluid models take them in the mill frame only.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -129,12 +129,21 @@ TEST(CaseLiners, BadTablesAreOneLineErrors) {
                "cannot be changed with --set");
 }
 
-TEST(CaseLiners, ModelsWithoutLinerSupportRefuseThem) {
-  for (const char* model : {"one_way", "two_way"})
-    expect_error(error_of(vof_case, {std::string("model=") + model}),
-                 std::string("model = \"") + model + "\"", "so one_way and two_way refuse them");
-  expect_error(error_of(vof_case, {"fluid.frame=lab"}), "fluid.frame = \"lab\"",
-               "mill or auto with [[mill.liner]]");
+// Every model with a fluid takes liners in the mill frame (docs/coupling.md section 9 for the
+// coupled ones); the lab frame is refused, since there the liners would move through the grid.
+TEST(CaseLiners, FluidModelsTakeLinersInTheMillFrameOnly) {
+  const std::string charge =
+      "[particles]\ncount = 100\ndiameter = 0.005\ndensity = 2200.0\nyoungs_modulus = 5.0e7\n"
+      "fill.radius = 0.1\nfill.length = 0.04\n"
+      "[contact]\nrestitution = 0.8\nfriction_particle = 0.52\nfriction_wall = 0.306\n";
+  for (const char* model : {"vof", "one_way", "two_way"}) {
+    const std::string text =
+        with("model = \"vof\"", std::string("model = \"") + model + "\"") + charge;
+    EXPECT_EQ(error_of(text), "") << model;
+    EXPECT_EQ(case_from_text(text, "/cases/quick/case.toml", {}).fluid.frame, "mill") << model;
+    expect_error(error_of(text, {"fluid.frame=lab"}), "fluid.frame = \"lab\"",
+                 "mill or auto with [[mill.liner]]");
+  }
 }
 
 TEST(CaseLiners, DescribeListsTheTableKeys) {

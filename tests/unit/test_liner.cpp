@@ -150,6 +150,29 @@ TEST_F(LinerPlacement, RotationAndOffsetPlaceTheMesh) {
   EXPECT_EQ(load_liner(spec, dir().string(), bounds()).mesh().facet_count(), 1);
 }
 
+// The VTK output's mill surface (the DEM's and the fluid's): the analytic mill's triangles, then
+// each liner's facets, turned with the mill. Reference: the facet placed above at
+// (0.01, 0.1, 0.02) turned by the mill's angle, 90 degrees about +z, lies at (-0.1, 0.01, 0.02).
+TEST_F(LinerPlacement, SurfaceMeshDrawsTheLinersTurnedWithTheMill) {
+  const Triangle t{Vec3{0.1, -0.01, 0.0}, Vec3{0.1, 0.01, 0.0}, Vec3{0.1, 0.0, 0.01}};
+  LinerSpec spec = spec_of(write_stl("one.stl", {t}), "m", "plate");
+  spec.rotation_deg = 90.0;
+  spec.offset = {0.0, 0.0, 0.02};
+  const std::vector<Liner> liners{load_liner(spec, "", bounds())};
+  Mill mill(lifter_mill());
+  mill.set_motion(0.5 * M_PI, 0.0);
+  const SurfaceMesh bare = mill_surface_mesh(mill), walls = mill_surface_mesh(mill, liners);
+  ASSERT_EQ(walls.points.size(), bare.points.size() + 3);
+  ASSERT_EQ(walls.triangles.size(), bare.triangles.size() + 1);
+  const int first = static_cast<int>(bare.points.size());
+  EXPECT_EQ(walls.triangles.back()[0], first);
+  EXPECT_EQ(walls.triangles.back()[2], first + 2);
+  const Vec3& p = walls.points[first];
+  EXPECT_NEAR(p.x, -0.1, 1e-15);
+  EXPECT_NEAR(p.y, 0.01, 1e-15);
+  EXPECT_NEAR(p.z, 0.02, 1e-15);
+}
+
 TEST_F(LinerPlacement, MisplacedLinersAreRefused) {
   const Triangle near_shell{Vec3{0.14, -0.01, 0.0}, Vec3{0.14, 0.01, 0.0}, Vec3{0.14, 0.0, 0.01}};
   // Outside the shell by more than 5 % of the radius.
