@@ -324,7 +324,7 @@ void read_liners(const CaseFile& f, Case& c) {
   if (count > max_dem_liners && model_has_particles(c.model))
     f.fail("mill.liner[" + std::to_string(max_dem_liners) + "].file",
            "at most " + std::to_string(max_dem_liners) +
-               " [[mill.liner]] tables for model = \"dem\" (each liner's torque is summed apart)");
+               " [[mill.liner]] tables with balls (the DEM sums each liner's torque apart)");
 }
 
 // The [wear] keys: on when wear.hardness is given, which then needs a coefficient above zero

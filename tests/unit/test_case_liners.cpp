@@ -146,6 +146,25 @@ TEST(CaseLiners, FluidModelsTakeLinersInTheMillFrameOnly) {
   }
 }
 
+// The DEM sums each liner's torque apart, in max_dem_liners classes: a ninth table is refused
+// wherever there are balls, and taken by the pure fluid.
+TEST(CaseLiners, ModelsWithBallsTakeAtMostEightLiners) {
+  std::string tables;
+  for (int k = 0; k <= max_dem_liners; ++k)
+    tables += "[[mill.liner]]\nfile = \"l" + std::to_string(k) +
+              ".stl\"\nunits = \"m\"\npart = \"p" + std::to_string(k) + "\"\n";
+  const std::string charge =
+      "[particles]\ncount = 100\ndiameter = 0.005\ndensity = 2200.0\nyoungs_modulus = 5.0e7\n"
+      "fill.radius = 0.1\nfill.length = 0.04\n"
+      "[contact]\nrestitution = 0.8\nfriction_particle = 0.52\nfriction_wall = 0.306\n";
+  const std::string nine = with("[[mill.liner]]", tables + "[[mill.liner]]");
+  EXPECT_EQ(error_of(nine), "") << "vof";
+  for (const char* model : {"dem", "one_way", "two_way"})
+    expect_error(
+        error_of(with("model = \"vof\"", std::string("model = \"") + model + "\"", nine) + charge),
+        "mill.liner[8].file", "at most 8 [[mill.liner]] tables with balls");
+}
+
 TEST(CaseLiners, DescribeListsTheTableKeys) {
   const std::string d = case_schema().describe();
   EXPECT_NE(d.find("mill.liner  (array of tables)"), std::string::npos) << d;
