@@ -53,7 +53,7 @@ union HitBuffer {
 // do not keep).
 void find_hits(const View& v, WallContacts& walls, std::size_t c_begin, std::size_t c_end,
                const Mill* mill, const MillLiners& liners, const std::vector<PlaneWall>& planes,
-               WallHitList& hits) {
+               WallHitList& hits, MeshContactScratch& mesh_scratch) {
   constexpr int slots = WallContacts::slots;
   const int liner_first = lifter_first + (mill ? mill->lifter_count() : 0);
   const int plane_first = liner_first + static_cast<int>(mill ? liners.meshes.size() : 0);
@@ -104,7 +104,8 @@ void find_hits(const View& v, WallContacts& walls, std::size_t c_begin, std::siz
         if (room == 0) break;
         HitBuffer found;
         const int n = liners.meshes[l].contacts(centre, r, mill->angle(), mill->angular_velocity(),
-                                                liner_first + static_cast<int>(l), found.hit, room);
+                                                liner_first + static_cast<int>(l), found.hit, room,
+                                                mesh_scratch);
         for (int h = 0; h < n; ++h) {
           add(found.hit[h]);
           hits.facet[hits.count - 1] = found.hit[h].facet;
@@ -208,6 +209,7 @@ static_assert(max_lanes <= WallHitList::padding, "a vector of hits must fit the 
 
 void WallStage::prepare(int threads) {
   hits_.resize(threads);
+  mesh_scratch_.resize(threads);
   wear_records_.resize(threads);
 }
 
@@ -225,11 +227,12 @@ template <bool Uniform, bool Rolling>
 void blocks_forces(const LawLanes<V>& law, const View& v, WallContacts& walls, const Mill* mill,
                    const MillLiners& liners, const std::vector<PlaneWall>& planes, bool record,
                    CollisionSpectrum& spectrum, const WearSink& wear, WallHitList& hits,
-                   std::size_t block, std::array<double, wall_torque_classes>& torque, Vec3& force,
+                   MeshContactScratch& mesh_scratch, std::size_t block,
+                   std::array<double, wall_torque_classes>& torque, Vec3& force,
                    double& worst_overlap) {
   const std::size_t c_begin = block * wall_block,
                     c_end = std::min(walls.size(), (block + 1) * wall_block);
-  find_hits(v, walls, c_begin, c_end, mill, liners, planes, hits);
+  find_hits(v, walls, c_begin, c_end, mill, liners, planes, hits, mesh_scratch);
   torque.fill(0.0);
   force = Vec3{};
   if (hits.count == 0) return;
@@ -329,8 +332,8 @@ WallOutcome WallStage::run(const ContactLaw& law, double dt, bool uniform, Parti
     // added in thread order below are in block order whatever the thread count.
 #pragma omp for schedule(static)
     for (std::size_t block = 0; block < blocks; ++block)
-      forces(lanes, v, walls, mill, liners, planes, record, spectra[t], sink, hits_[t], block,
-             sums_[block].torque, sums_[block].force, worst_overlap);
+      forces(lanes, v, walls, mill, liners, planes, record, spectra[t], sink, hits_[t],
+             mesh_scratch_[t], block, sums_[block].torque, sums_[block].force, worst_overlap);
   }
   if (record && mill && wear)
     for (const std::vector<WearRecord>& records : wear_records_)

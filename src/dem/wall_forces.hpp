@@ -125,8 +125,9 @@ class WallStage {
     std::array<double, wall_torque_classes> torque;
     Vec3 force;
   };
-  std::vector<WallHitList> hits_;  // one per thread (about 90 kB each, on the heap)
-  std::vector<BlockSums> sums_;    // one per block of candidates
+  std::vector<WallHitList> hits_;                 // one per thread (about 90 kB each, on the heap)
+  std::vector<MeshContactScratch> mesh_scratch_;  // one per thread: the liners' queries
+  std::vector<BlockSums> sums_;                   // one per block of candidates
   std::vector<std::vector<WearRecord>> wear_records_;  // one per thread, added in thread order
 };
 

@@ -152,14 +152,15 @@ double enclosed_volume(const TriangleMesh& mesh) {
 }
 
 int Liner::contacts(const Vec3& centre, double radius, double angle, double omega, int part,
-                    WallHit* hits, int max_hits) const {
+                    WallHit* hits, int max_hits, MeshContactScratch& scratch) const {
   const double c = std::cos(angle), s = std::sin(angle);
   const Vec3 mill_centre{c * centre.x + s * centre.y, -s * centre.x + c * centre.y, centre.z};
   const auto to_lab = [c, s](const Vec3& m) {
     return Vec3{c * m.x - s * m.y, s * m.x + c * m.y, m.z};
   };
-  std::vector<MeshContact> found;
-  mesh_contacts(mesh_, mill_centre, radius, crease_cos_, found);
+  std::vector<MeshContact>& found = scratch.found;
+  found.clear();
+  mesh_contacts(mesh_, mill_centre, radius, crease_cos_, found, scratch);
   if (static_cast<int>(found.size()) > max_hits)
     std::partial_sort(found.begin(), found.begin() + max_hits, found.end(),
                       [](const MeshContact& a, const MeshContact& b) {

@@ -44,9 +44,15 @@ class Liner {
 
   // Contacts of a sphere (lab frame) with the liner of a mill at `angle` turning at `omega`,
   // written as WallHits of part number `part`; returns how many (at most max_hits, the
-  // deepest first when there are more).
+  // deepest first when there are more). `scratch` is the query's working storage, reused from
+  // call to call (one per thread); the overload without it allocates its own.
   int contacts(const Vec3& centre, double radius, double angle, double omega, int part,
-               WallHit* hits, int max_hits) const;
+               WallHit* hits, int max_hits, MeshContactScratch& scratch) const;
+  int contacts(const Vec3& centre, double radius, double angle, double omega, int part,
+               WallHit* hits, int max_hits) const {
+    MeshContactScratch scratch;
+    return contacts(centre, radius, angle, omega, part, hits, max_hits, scratch);
+  }
 
  private:
   TriangleMesh mesh_;

@@ -35,10 +35,11 @@ int find_root(std::vector<int>& parent, int i) {
 
 void select_mesh_contacts(const TriangleMesh& mesh, const std::vector<MeshPoint>& touching,
                           const Vec3& centre, double radius, double crease_cos,
-                          std::vector<MeshContact>& out) {
+                          std::vector<MeshContact>& out, MeshContactScratch& scratch) {
   if (touching.empty()) return;
   // Facet order, so that the result does not depend on the order of the query.
-  std::vector<MeshPoint> candidates(touching);
+  std::vector<MeshPoint>& candidates = scratch.candidates;
+  candidates.assign(touching.begin(), touching.end());
   std::sort(candidates.begin(), candidates.end(),
             [](const MeshPoint& a, const MeshPoint& b) { return a.facet < b.facet; });
   const auto side = [&](const MeshPoint& m) {
@@ -72,7 +73,8 @@ void select_mesh_contacts(const TriangleMesh& mesh, const std::vector<MeshPoint>
   // 2. True local minima, each feature once. A face is
   // always one. An edge or vertex is one when every touching facet that contains it reports it as
   // its closest feature (all facets containing a touched edge or vertex are themselves touching).
-  std::vector<MeshPoint> kept;
+  std::vector<MeshPoint>& kept = scratch.kept;
+  kept.clear();
   for (const MeshPoint& c : candidates) {
     if (c.feature != Feature::face) {
       bool local_minimum = true, first = true;
@@ -92,7 +94,8 @@ void select_mesh_contacts(const TriangleMesh& mesh, const std::vector<MeshPoint>
   // 3. Patches: kept candidates whose facets share a vertex and whose facet normals differ
   // by less than the crease angle. One contact per patch, the closest (ties: lower facet).
   const int n = static_cast<int>(kept.size());
-  std::vector<int> parent(n);
+  std::vector<int>& parent = scratch.parent;
+  parent.resize(n);
   std::iota(parent.begin(), parent.end(), 0);
   for (int i = 0; i < n; ++i)
     for (int j = i + 1; j < n; ++j) {
@@ -101,7 +104,8 @@ void select_mesh_contacts(const TriangleMesh& mesh, const std::vector<MeshPoint>
           facets_share_a_vertex(mesh, f, g))
         parent[find_root(parent, j)] = find_root(parent, i);
     }
-  std::vector<int> closest(n, -1);
+  std::vector<int>& closest = scratch.closest;
+  closest.assign(n, -1);
   for (int i = 0; i < n; ++i) {
     const int root = find_root(parent, i);
     if (closest[root] < 0 || kept[i].distance < kept[closest[root]].distance) closest[root] = i;
@@ -148,11 +152,24 @@ void match_contact_history(const std::vector<Vec3>& previous_points,
     }
 }
 
+void select_mesh_contacts(const TriangleMesh& mesh, const std::vector<MeshPoint>& touching,
+                          const Vec3& centre, double radius, double crease_cos,
+                          std::vector<MeshContact>& out) {
+  MeshContactScratch scratch;
+  select_mesh_contacts(mesh, touching, centre, radius, crease_cos, out, scratch);
+}
+
+void mesh_contacts(const TriangleMesh& mesh, const Vec3& centre, double radius, double crease_cos,
+                   std::vector<MeshContact>& out, MeshContactScratch& scratch) {
+  scratch.touching.clear();
+  mesh.facets_within(centre, radius, scratch.touching);
+  select_mesh_contacts(mesh, scratch.touching, centre, radius, crease_cos, out, scratch);
+}
+
 void mesh_contacts(const TriangleMesh& mesh, const Vec3& centre, double radius, double crease_cos,
                    std::vector<MeshContact>& out) {
-  std::vector<MeshPoint> touching;
-  mesh.facets_within(centre, radius, touching);
-  select_mesh_contacts(mesh, touching, centre, radius, crease_cos, out);
+  MeshContactScratch scratch;
+  mesh_contacts(mesh, centre, radius, crease_cos, out, scratch);
 }
 
 }  // namespace millsim

@@ -25,15 +25,30 @@ struct MeshContact {
   int feature_id;  // facet, mesh edge or mesh vertex
 };
 
+// The working arrays of a contact query, kept by the caller from one query to the next so
+// that a query allocates only while they grow (the DEM's wall stage keeps one per thread).
+struct MeshContactScratch {
+  std::vector<MeshPoint> touching, candidates, kept;
+  std::vector<int> parent, closest;
+  std::vector<MeshContact> found;  // for the callers' use (Liner::contacts)
+};
+
 // Appends to `out` the contacts of a ball (centre, radius) with the mesh. `touching` must be
 // every facet closer than `radius` to the centre, as TriangleMesh::facets_within gives them
 // (any order). `crease_cos` is the cosine of the crease angle. Deterministic: the result does
-// not depend on the order of `touching`.
+// not depend on the order of `touching`. `touching` and `out` must not be arrays of `scratch`
+// other than its `touching` and `found`.
+void select_mesh_contacts(const TriangleMesh& mesh, const std::vector<MeshPoint>& touching,
+                          const Vec3& centre, double radius, double crease_cos,
+                          std::vector<MeshContact>& out, MeshContactScratch& scratch);
 void select_mesh_contacts(const TriangleMesh& mesh, const std::vector<MeshPoint>& touching,
                           const Vec3& centre, double radius, double crease_cos,
                           std::vector<MeshContact>& out);
 
-// The same from the mesh's tree: facets_within, then select_mesh_contacts.
+// The same from the mesh's tree: facets_within (into scratch.touching), then
+// select_mesh_contacts.
+void mesh_contacts(const TriangleMesh& mesh, const Vec3& centre, double radius, double crease_cos,
+                   std::vector<MeshContact>& out, MeshContactScratch& scratch);
 void mesh_contacts(const TriangleMesh& mesh, const Vec3& centre, double radius, double crease_cos,
                    std::vector<MeshContact>& out);
 
