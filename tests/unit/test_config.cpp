@@ -182,9 +182,11 @@ TEST(Config, EveryShippedCaseIsValid) {
     ASSERT_NO_THROW(c = validate_case(entry.path().string(), {})) << name;
     ++checked;
     const std::string stem = entry.path().stem().string();
-    const bool model_file =
-        stem == "dem" || stem == "vof" || stem == "one_way" || stem == "two_way";
-    EXPECT_EQ(c.model, model_file ? stem : stem.substr(0, stem.find('_'))) << name;
+    // A variant is named <model>_<what>: dem_liner, two_way_lifters.
+    std::string named_model;
+    for (const std::string model : {"dem", "vof", "one_way", "two_way"})
+      if (stem == model || stem.rfind(model + "_", 0) == 0) named_model = model;
+    EXPECT_EQ(c.model, named_model) << name;
     // The resolved case without its model line.
     std::string text = c.resolved_toml;
     const auto model_line = text.find("\nmodel = ");
