@@ -206,6 +206,30 @@ TEST(CliCoupled, TwoWayLifterMillConservesAndResumesBitIdentical) {
   EXPECT_EQ(sr["torque_Nm"], sm["torque_Nm"]);
 }
 
+// In the mill frame the mill starts at the first fluid step from time.settle (docs/coupling.md
+// section 9), so a one-way lifter mill's charge is the pure DEM's with time.settle set to that
+// mill_start_s. Reference: bit-identical (equal state digests, step counts and charge torque).
+TEST(CliCoupled, OneWayLifterMillIsThePureDemStartedAtTheMillStart) {
+  Scratch s;
+  const fs::path one_way = s / "one_way", dem = s / "dem";
+  const std::string args = quick_lifter_args("two_way_lifters", 0.15);
+  const Result a = run("run " + args + " --set model=one_way --out " + one_way.string());
+  ASSERT_EQ(a.code, 0) << a.output;
+  const auto so = summary(one_way);
+  const double start = so["mill_start_s"];
+  EXPECT_GT(start, 0.05) << "time.settle = 0.05 falls inside a fluid step here";
+  std::ostringstream settle;
+  settle.precision(17);
+  settle << start;
+  const Result b = run("run " + args + " --set model=dem --set time.settle=" + settle.str() +
+                       " --out " + dem.string());
+  ASSERT_EQ(b.code, 0) << b.output;
+  const auto sd = summary(dem);
+  EXPECT_EQ(sd["state_digest"], so["state_digest"]);
+  EXPECT_EQ(sd["dem_steps"], so["dem_steps"]);
+  EXPECT_EQ(sd["torque_Nm"], so["torque_charge_Nm"]);
+}
+
 // The STL liner of cases/quick/two_way_liner.toml in both models of the coupling: its bars are
 // the DEM's mesh walls and the fluid's cut cells (docs/geometry.md section 8).
 TEST(CliCoupled, TwoWayAndOneWayRunWithAnStlLiner) {
