@@ -169,7 +169,7 @@ Schema build_schema() {
              std::nullopt, positive());
   s.add_string("fluid.turbulence", "turbulence model", "laminar",
                {"laminar", "realizable_k_epsilon"});
-    s.add_string("fluid.turbulence_transport",
+  s.add_string("fluid.turbulence_transport",
                "k-epsilon transport: implicit (3 red-black Gauss-Seidel sweeps of the implicit "
                "upwind and diffusion system: no step limit) or explicit (bounded within its "
                "own stable step, sub-stepped by fluid.turbulence_substeps; docs/fluid.md)",
@@ -187,14 +187,14 @@ Schema build_schema() {
   s.add_real("fluid.courant", "", "Courant limit of the adaptive fluid step", 0.4,
              between(0.0, 1.0, false, true));
   s.add_real("fluid.max_step", "s", "largest fluid step", 1e-2, positive());
-    s.add_real("fluid.pressure_tolerance", "",
-                          "relative residual of the pressure solve (1e-7 keeps each cell's continuity "
+  s.add_real("fluid.pressure_tolerance", "",
+             "relative residual of the pressure solve (1e-7 keeps each cell's continuity "
              "residual below about 1e-6 of its volume per step; docs/fluid.md)",
              1e-7, between(0.0, 1e-3, false, true));
   s.add_string("fluid.pressure_solver",
                "pressure solver: hypre (PCG + PFMG, serial in Debian's build) or multigrid "
                "(CG + millsim's geometric multigrid, OpenMP; docs/performance.md)",
-                              "multigrid", {"hypre", "multigrid"});
+               "multigrid", {"hypre", "multigrid"});
   s.add_real("fluid.min_open_fraction", "",
              "cut cells with less of their volume inside the mill are closed (they would "
              "limit the step)",
@@ -244,7 +244,7 @@ FluidSpec fluid_spec(const CaseFile& f, Case& c) {
   c.air.density = f.real("air.density");
   c.air.viscosity = f.real("air.viscosity");
   fl.turbulence = f.string("fluid.turbulence");
-    fl.turbulence_substeps = static_cast<int>(f.integer("fluid.turbulence_substeps"));
+  fl.turbulence_substeps = static_cast<int>(f.integer("fluid.turbulence_substeps"));
   fl.turbulence_transport = f.string("fluid.turbulence_transport");
   const std::string frame = f.string("fluid.frame");
   const bool walls_turn_in_the_fluid = c.mill.lifter_count > 0 || !c.mill.liners.empty();
@@ -480,7 +480,8 @@ Case build_case(const CaseFile& f) {
   cp.drag = f.string("coupling.drag");
   cp.sample_points = static_cast<int>(f.integer("coupling.sample_points"));
   if (cp.sample_points != 29 && cp.sample_points != 1)
-    f.fail("coupling.sample_points", "29 (the layout of docs/coupling.md section 1) or 1 (the centre)");
+    f.fail("coupling.sample_points",
+           "29 (the layout of docs/coupling.md section 1) or 1 (the centre)");
   cp.kernel_width = f.real("coupling.kernel_width");
   cp.min_fluid_fraction = f.real("coupling.min_fluid_fraction");
   cp.deposition_every = static_cast<int>(f.integer("coupling.deposition_every"));
