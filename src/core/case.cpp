@@ -50,8 +50,8 @@ Schema build_schema() {
   s.add_table_array("mill.liner",
                     "liners from STL triangle meshes, one [[mill.liner]] table per file, fixed in "
                     "the mill frame (they turn with the mill) beside the analytic shell, ends and "
-                    "lifters (docs/geometry.md); for now model = \"vof\" only (the DEM's wall "
-                    "stage does not see meshes yet)");
+                    "lifters (docs/geometry.md), in every model (the fluid sees them in the mill "
+                    "frame: docs/fluid.md, docs/coupling.md section 9)");
   s.add_file("mill.liner.file",
              "STL file (ASCII or binary), relative to the case file's folder; facet normals "
              "(vertex order) point out of the steel");
@@ -126,7 +126,10 @@ Schema build_schema() {
              "DEM time step as a fraction of the Rayleigh time (used when time.dem_step is "
              "not given)",
              0.2, between(0.0, 1.0, false, true));
-  s.add_real("time.settle", "s", "the mill starts turning at this time", 0.0, non_negative());
+  s.add_real("time.settle", "s",
+             "the mill starts turning at this time (the coupled models with the fluid in the "
+             "mill frame: at the first fluid step's start from it, docs/coupling.md section 9)",
+             0.0, non_negative());
   s.add_integer("time.coupling_interval",
                 "DEM steps per fluid step of the coupled models (the fluid step is this times "
                 "time.dem_step)",
@@ -166,7 +169,7 @@ Schema build_schema() {
              std::nullopt, positive());
   s.add_string("fluid.turbulence", "turbulence model", "laminar",
                {"laminar", "realizable_k_epsilon"});
-    s.add_string("fluid.turbulence_transport",
+  s.add_string("fluid.turbulence_transport",
                "k-epsilon transport: implicit (3 red-black Gauss-Seidel sweeps of the implicit "
                "upwind and diffusion system: no step limit) or explicit (bounded within its "
                "own stable step, sub-stepped by fluid.turbulence_substeps; docs/fluid.md)",
@@ -176,22 +179,22 @@ Schema build_schema() {
                 "fluid step keeps within its stable step; 4 lets the Courant limit set the "
                 "step in the seed mill, 13-19 % faster, docs/performance.md)",
                 4, between(1, 50));
-  s.add_string(
-      "fluid.frame",
-      "frame the fluid is solved in: lab, or mill (turning with the mill, where the "
-      "lifters are at rest; docs/fluid.md); auto = mill for model = vof with lifters, else lab",
-      "auto", {"auto", "lab", "mill"});
+  s.add_string("fluid.frame",
+               "frame the fluid is solved in: lab, or mill (turning with the mill, where the "
+               "lifters are at rest; docs/fluid.md, docs/coupling.md section 9); auto = mill with "
+               "lifters or liners, else lab",
+               "auto", {"auto", "lab", "mill"});
   s.add_real("fluid.courant", "", "Courant limit of the adaptive fluid step", 0.4,
              between(0.0, 1.0, false, true));
   s.add_real("fluid.max_step", "s", "largest fluid step", 1e-2, positive());
-    s.add_real("fluid.pressure_tolerance", "",
-                          "relative residual of the pressure solve (1e-7 keeps each cell's continuity "
+  s.add_real("fluid.pressure_tolerance", "",
+             "relative residual of the pressure solve (1e-7 keeps each cell's continuity "
              "residual below about 1e-6 of its volume per step; docs/fluid.md)",
              1e-7, between(0.0, 1e-3, false, true));
   s.add_string("fluid.pressure_solver",
                "pressure solver: hypre (PCG + PFMG, serial in Debian's build) or multigrid "
                "(CG + millsim's geometric multigrid, OpenMP; docs/performance.md)",
-                              "multigrid", {"hypre", "multigrid"});
+               "multigrid", {"hypre", "multigrid"});
   s.add_real("fluid.min_open_fraction", "",
              "cut cells with less of their volume inside the mill are closed (they would "
              "limit the step)",
@@ -241,12 +244,13 @@ FluidSpec fluid_spec(const CaseFile& f, Case& c) {
   c.air.density = f.real("air.density");
   c.air.viscosity = f.real("air.viscosity");
   fl.turbulence = f.string("fluid.turbulence");
-    fl.turbulence_substeps = static_cast<int>(f.integer("fluid.turbulence_substeps"));
+  fl.turbulence_substeps = static_cast<int>(f.integer("fluid.turbulence_substeps"));
   fl.turbulence_transport = f.string("fluid.turbulence_transport");
   const std::string frame = f.string("fluid.frame");
   const bool walls_turn_in_the_fluid = c.mill.lifter_count > 0 || !c.mill.liners.empty();
-  fl.frame =
-      frame == "auto" ? (walls_turn_in_the_fluid && c.model == "vof" ? "mill" : "lab") : frame;
+  fl.frame = frame == "auto"
+                 ? (walls_turn_in_the_fluid && model_has_fluid(c.model) ? "mill" : "lab")
+                 : frame;
   fl.courant = f.real("fluid.courant");
   fl.max_step = f.real("fluid.max_step");
   fl.pressure_tolerance = f.real("fluid.pressure_tolerance");
@@ -275,14 +279,6 @@ FluidSpec fluid_spec(const CaseFile& f, Case& c) {
        << 0.25 * std::min(c.mill.radius, c.mill.length) << " m)";
     f.fail(has_cells ? "fluid.cells" : "fluid.cell_size", os.str());
   }
-  if (fl.frame == "mill" && model_is_coupled(c.model))
-    f.fail("fluid.frame",
-           "lab or auto for the coupled models (the particles move in the lab frame; the mill "
-           "frame is for model = \"vof\")");
-  if (c.mill.lifter_count > 0 && model_is_coupled(c.model))
-    f.fail("mill.lifters.count",
-           "0 for the coupled models (lifters in the fluid need the mill frame, which only "
-           "model = \"vof\" has)");
   if (!c.mill.liners.empty() && fl.frame == "lab")
     f.fail("fluid.frame",
            "mill or auto with [[mill.liner]] (liners are solved at rest in the mill frame, "
@@ -324,14 +320,11 @@ void read_liners(const CaseFile& f, Case& c) {
       if (other.part == l.part) f.fail(key + "part", "a part name no other liner has");
     c.mill.liners.push_back(l);
   }
-  if (count > 0 && model_is_coupled(c.model))
-    f.fail("model",
-           "\"vof\" or \"dem\" with [[mill.liner]]: the coupled models' fluid would need the "
-           "mill frame for the particles, so one_way and two_way refuse them (docs/geometry.md)");
+
   if (count > max_dem_liners && model_has_particles(c.model))
     f.fail("mill.liner[" + std::to_string(max_dem_liners) + "].file",
            "at most " + std::to_string(max_dem_liners) +
-               " [[mill.liner]] tables for model = \"dem\" (each liner's torque is summed apart)");
+               " [[mill.liner]] tables with balls (the DEM sums each liner's torque apart)");
 }
 
 // The [wear] keys: on when wear.hardness is given, which then needs a coefficient above zero
@@ -487,7 +480,8 @@ Case build_case(const CaseFile& f) {
   cp.drag = f.string("coupling.drag");
   cp.sample_points = static_cast<int>(f.integer("coupling.sample_points"));
   if (cp.sample_points != 29 && cp.sample_points != 1)
-    f.fail("coupling.sample_points", "29 (the layout of docs/coupling.md section 1) or 1 (the centre)");
+    f.fail("coupling.sample_points",
+           "29 (the layout of docs/coupling.md section 1) or 1 (the centre)");
   cp.kernel_width = f.real("coupling.kernel_width");
   cp.min_fluid_fraction = f.real("coupling.min_fluid_fraction");
   cp.deposition_every = static_cast<int>(f.integer("coupling.deposition_every"));

@@ -44,9 +44,15 @@ class Liner {
 
   // Contacts of a sphere (lab frame) with the liner of a mill at `angle` turning at `omega`,
   // written as WallHits of part number `part`; returns how many (at most max_hits, the
-  // deepest first when there are more).
+  // deepest first when there are more). `scratch` is the query's working storage, reused from
+  // call to call (one per thread); the overload without it allocates its own.
   int contacts(const Vec3& centre, double radius, double angle, double omega, int part,
-               WallHit* hits, int max_hits) const;
+               WallHit* hits, int max_hits, MeshContactScratch& scratch) const;
+  int contacts(const Vec3& centre, double radius, double angle, double omega, int part,
+               WallHit* hits, int max_hits) const {
+    MeshContactScratch scratch;
+    return contacts(centre, radius, angle, omega, part, hits, max_hits, scratch);
+  }
 
  private:
   TriangleMesh mesh_;
@@ -65,6 +71,9 @@ Liner load_liner(const LinerSpec& spec, const std::string& base_dir, const Liner
 // when `case_source` is given, first the case file and the table's key:
 // "case.toml: mill.liner[0].file: /abs/lifters.stl: empty: no facets".
 std::vector<Liner> load_liners(const Case& c, const std::string& case_source = "");
+
+// The mill's surface at its current angle with the liners' facets, turned with it (VTK output).
+SurfaceMesh mill_surface_mesh(const Mill& mill, const std::vector<Liner>& liners);
 
 // Volume enclosed by a closed, outward-oriented mesh (the divergence theorem over its facets):
 // the steel of a liner made of closed bodies (bars). Meaningless for an open mesh.
