@@ -4,7 +4,9 @@
 //   1. One pass over the box: the fluxes checked (finite, none through closed faces), the
 //      cell Courant numbers (bounded only up to 1), the slurry volume before the step, and the
 //      band's seeds (cells with 0 < alpha < 1 or an open neighbour of another alpha); the band
-//      is the seeds and their open neighbours. Only band cells can change.
+//      is the seeds and their open neighbours, each marked with the faces that join it to an
+//      open neighbour (read by the passes below instead of the apertures). Only band cells can
+//      change.
 //   2. Two limited Euler stages (SSP Runge-Kutta 2) over the band, each:
 //      a. face fluxes: donor-cell F_L and antidiffusive A = F_H - F_L on the band's faces;
 //      b. donor-cell solution alpha_L, divergence-compensated, and each cell's room to its
@@ -86,32 +88,47 @@ void for_each_band_cell(const VofWorkspace& ws, Body&& body) {
   for (std::ptrdiff_t b = 0; b < n; ++b) body(ws.band[static_cast<std::size_t>(b)]);
 }
 
-// The faces of the band, each once: body(d, face, low cell, high cell). A band cell owns its
-// three low faces and those high faces whose high cell is not in the band.
+// A band cell's entry of ws.in_band: bit 0 set (in the band), and bit 1 + 2 d (2 + 2 d) where
+// its low (high) face along d joins it to an open neighbour (`connects`), marked once per step by
+// build_band. Outside the band the entry is 0.
+constexpr unsigned char in_band_bit = 1;
+inline unsigned char low_face_bit(int d) {
+  return static_cast<unsigned char>(2u << (2 * d));
+}
+inline unsigned char high_face_bit(int d) {
+  return static_cast<unsigned char>(4u << (2 * d));
+}
+
+// The faces of the band, each once: body(d, face, low cell, high cell, connected), connected as
+// `connects` for the face. A band cell owns its three low faces and those high faces whose high
+// cell is not in the band.
 template <class Body>
 void for_each_band_face(const Steps& st, const VofWorkspace& ws, Body&& body) {
   for_each_band_cell(ws, [&](const VofBandCell& b) {
     const std::size_t c = b.cell;
+    const unsigned char marks = ws.in_band[c];
     for (int d = 0; d < 3; ++d) {
       const std::size_t step = st.cell[d];
-      body(d, b.low_face[d], c - step, c);
-      if (!ws.in_band[c + step]) body(d, b.low_face[d] + st.face[d], c, c + step);
+      body(d, b.low_face[d], c - step, c, (marks & low_face_bit(d)) != 0);
+      if (!ws.in_band[c + step])
+        body(d, b.low_face[d] + st.face[d], c, c + step, (marks & high_face_bit(d)) != 0);
     }
   });
 }
 
-// The faces of a cell that join it to an open neighbour: body(d, face, neighbour, into),
-// into = +1 where a positive face flux enters the cell (its low face), -1 where it leaves.
+// The faces of a band cell that join it to an open neighbour (`connects`, from its marks in
+// ws.in_band): body(d, face, neighbour, into), into = +1 where a positive face flux enters the
+// cell (its low face), -1 where it leaves.
 template <class Body>
-void for_each_connected_face(const Steps& st, const OpenGeometry& geometry, const VofBandCell& b,
-                             Body&& body) {
+void for_each_connected_band_face(const Steps& st, const VofWorkspace& ws, const VofBandCell& b,
+                                  Body&& body) {
   const std::size_t c = b.cell;
+  const unsigned char marks = ws.in_band[c];
   for (int d = 0; d < 3; ++d) {
     const std::size_t step = st.cell[d];
     const std::size_t low_face = b.low_face[d];
-    const std::size_t high_face = low_face + st.face[d];
-    if (connects(geometry, d, low_face, c - step, c)) body(d, low_face, c - step, 1.0);
-    if (connects(geometry, d, high_face, c, c + step)) body(d, high_face, c + step, -1.0);
+    if (marks & low_face_bit(d)) body(d, low_face, c - step, 1.0);
+    if (marks & high_face_bit(d)) body(d, low_face + st.face[d], c + step, -1.0);
   }
 }
 
@@ -251,7 +268,18 @@ void build_band(const FluidGrid& grid, const OpenGeometry& geometry, VofWorkspac
                (ws.seed[c + step] != 0 &&
                 connects(geometry, d, low_face + steps.face[d], c, c + step));
         }
-      ws.in_band[c] = in ? 1 : 0;
+      unsigned char marks = 0;
+      if (in) {
+        marks = in_band_bit;
+        for (int d = 0; d < 3; ++d) {
+          const std::size_t step = steps.cell[d];
+          const std::size_t low_face = grid.face(d, i, j, k);
+          if (connects(geometry, d, low_face, c - step, c)) marks |= low_face_bit(d);
+          if (connects(geometry, d, low_face + steps.face[d], c, c + step))
+            marks |= high_face_bit(d);
+        }
+      }
+      ws.in_band[c] = marks;
       n += in ? 1 : 0;
     }
     count[static_cast<std::size_t>(row) + 1] = n;
@@ -291,9 +319,8 @@ void check_sizes(const FluidGrid& grid, const OpenGeometry& geometry, const Face
 // Cell-centred grad(alpha) of the band cells by central differences; a wall neighbour takes
 // the cell's own value (zero normal gradient at walls), so closed cells are never read.
 // Outside the band alpha is uniform around each cell: the gradient there is zero.
-void slurry_fraction_gradient(const FluidGrid& grid, const OpenGeometry& geometry,
-                              const std::vector<double>& alpha, VofWorkspace& ws,
-                              const std::vector<unsigned char>* only) {
+void slurry_fraction_gradient(const FluidGrid& grid, const std::vector<double>& alpha,
+                              VofWorkspace& ws, const std::vector<unsigned char>* only) {
   const double inverse_span = 0.5 / grid.h;
   const Steps steps(grid);
   for_each_band_cell(ws, [&](const VofBandCell& b) {
@@ -304,10 +331,10 @@ void slurry_fraction_gradient(const FluidGrid& grid, const OpenGeometry& geometr
     }
     std::array<double, 3> below{alpha[c], alpha[c], alpha[c]};
     std::array<double, 3> above = below;
-    for_each_connected_face(steps, geometry, b,
-                            [&](int d, std::size_t, std::size_t neighbour, double into) {
-                              (into > 0.0 ? below : above)[d] = alpha[neighbour];
-                            });
+    for_each_connected_band_face(steps, ws, b,
+                                 [&](int d, std::size_t, std::size_t neighbour, double into) {
+                                   (into > 0.0 ? below : above)[d] = alpha[neighbour];
+                                 });
     for (int d = 0; d < 3; ++d) ws.gradient[c][d] = (above[d] - below[d]) * inverse_span;
   });
 }
@@ -335,41 +362,46 @@ void limited_slurry_flux(const FluidGrid& grid, const OpenGeometry& geometry,
   // Face fluxes: F_L into flux, A = F_H - F_L. The high-order flux is van Leer's upwind-biased
   // face value plus the compression flux, whose normal uses the compact difference across the
   // face and the mean of the two cells' gradients along it.
-  if (options.compression > 0.0) slurry_fraction_gradient(grid, geometry, alpha, ws, only);
+  if (options.compression > 0.0) slurry_fraction_gradient(grid, alpha, ws, only);
   const auto skipped = [&](std::size_t c) { return only && !(*only)[c]; };
   const double regularisation = normal_regularisation_cells / grid.h;
-  for_each_band_face(steps, ws, [&](int d, std::size_t f, std::size_t low, std::size_t high) {
-    const double phi = volume_flux[d][f];
-    flux[d][f] = 0.0;
-    ws.antidiffusive[d][f] = 0.0;
-    if (phi == 0.0 || !connects(geometry, d, f, low, high)) return;
-    // Between two cells of one pure value every flux is phi times it (van Leer's slope and the
-    // compression vanish exactly): A = 0.
-    if (alpha[low] == alpha[high] && (alpha[low] == 0.0 || alpha[low] == 1.0)) {
-      flux[d][f] = phi * alpha[low];
-      return;
-    }
-    const std::size_t step = steps.cell[d], fstep = steps.face[d];
-    flux[d][f] = donor_cell_slurry_flux(phi, alpha[low], alpha[high]);
-    const bool forward = phi >= 0.0;
-    const std::size_t donor = forward ? low : high, receiver = forward ? high : low;
-    const std::size_t behind = forward ? low - step : high + step;
-    const bool behind_open = forward ? connects(geometry, d, f - fstep, behind, low)
-                                     : connects(geometry, d, f + fstep, high, behind);
-    const double alpha_behind = behind_open ? alpha[behind] : alpha[donor];
-    double high_order = phi * van_leer_face_value(alpha_behind, alpha[donor], alpha[receiver]);
-    if (options.compression > 0.0) {
-      const Vec3 g_low = ws.in_band[low] ? ws.gradient[low] : Vec3();
-      const Vec3 g_high = ws.in_band[high] ? ws.gradient[high] : Vec3();
-      Vec3 face_gradient = 0.5 * (g_low + g_high);
-      face_gradient[d] = (alpha[high] - alpha[low]) / grid.h;
-      const double normal =
-          interface_normal_component(face_gradient[d], norm(face_gradient), regularisation);
-      high_order += compression_slurry_flux(options.compression, phi, normal,
-                                            0.5 * (alpha[low] + alpha[high]));
-    }
-    ws.antidiffusive[d][f] = high_order - flux[d][f];
-  });
+  for_each_band_face(
+      steps, ws, [&](int d, std::size_t f, std::size_t low, std::size_t high, bool connected) {
+        const double phi = volume_flux[d][f];
+        flux[d][f] = 0.0;
+        ws.antidiffusive[d][f] = 0.0;
+        if (phi == 0.0 || !connected) return;
+        // Between two cells of one pure value every flux is phi times it (van Leer's slope and the
+        // compression vanish exactly): A = 0.
+        if (alpha[low] == alpha[high] && (alpha[low] == 0.0 || alpha[low] == 1.0)) {
+          flux[d][f] = phi * alpha[low];
+          return;
+        }
+        const std::size_t step = steps.cell[d], fstep = steps.face[d];
+        flux[d][f] = donor_cell_slurry_flux(phi, alpha[low], alpha[high]);
+        const bool forward = phi >= 0.0;
+        const std::size_t donor = forward ? low : high, receiver = forward ? high : low;
+        const std::size_t behind = forward ? low - step : high + step;
+        // The donor's face to the cell behind it: from the donor's marks if it is in the band.
+        const unsigned char donor_marks = ws.in_band[donor];
+        const bool behind_open =
+            donor_marks != 0 ? (donor_marks & (forward ? low_face_bit(d) : high_face_bit(d))) != 0
+            : forward        ? connects(geometry, d, f - fstep, behind, low)
+                             : connects(geometry, d, f + fstep, high, behind);
+        const double alpha_behind = behind_open ? alpha[behind] : alpha[donor];
+        double high_order = phi * van_leer_face_value(alpha_behind, alpha[donor], alpha[receiver]);
+        if (options.compression > 0.0) {
+          const Vec3 g_low = ws.in_band[low] ? ws.gradient[low] : Vec3();
+          const Vec3 g_high = ws.in_band[high] ? ws.gradient[high] : Vec3();
+          Vec3 face_gradient = 0.5 * (g_low + g_high);
+          face_gradient[d] = (alpha[high] - alpha[low]) / grid.h;
+          const double normal =
+              interface_normal_component(face_gradient[d], norm(face_gradient), regularisation);
+          high_order += compression_slurry_flux(options.compression, phi, normal,
+                                                0.5 * (alpha[low] + alpha[high]));
+        }
+        ws.antidiffusive[d][f] = high_order - flux[d][f];
+      });
 
   // Donor-cell solution with the divergence compensation (bounded for any residual
   // divergence), and room to the local bounds, as slurry volume (m^3). Outside the band
@@ -392,12 +424,12 @@ void limited_slurry_flux(const FluidGrid& grid, const OpenGeometry& geometry,
     };
     const double low_c = ws.alpha_low[c];
     double upper = std::max(alpha[c], low_c), lower = std::min(alpha[c], low_c);
-    for_each_connected_face(steps, geometry, b,
-                            [&](int, std::size_t, std::size_t neighbour, double) {
-                              const double l = low(neighbour);
-                              upper = std::max({upper, alpha[neighbour], l});
-                              lower = std::min({lower, alpha[neighbour], l});
-                            });
+    for_each_connected_band_face(steps, ws, b,
+                                 [&](int, std::size_t, std::size_t neighbour, double) {
+                                   const double l = low(neighbour);
+                                   upper = std::max({upper, alpha[neighbour], l});
+                                   lower = std::min({lower, alpha[neighbour], l});
+                                 });
     const double volume = volumes.after[c] * h3;
     ws.room_up[c] = std::max(0.0, (std::min(upper, 1.0) - low_c) * volume);
     ws.room_down[c] = std::max(0.0, (low_c - std::max(lower, 0.0)) * volume);
@@ -407,7 +439,7 @@ void limited_slurry_flux(const FluidGrid& grid, const OpenGeometry& geometry,
   // outflow were granted. Later passes credit each cell with the opposite-signed flux granted
   // in the pass before. Factors only grow from pass to pass, so the credit never exceeds what
   // is granted in the current pass and every pass keeps the bounds.
-  for_each_band_face(steps, ws, [&](int d, std::size_t f, std::size_t, std::size_t) {
+  for_each_band_face(steps, ws, [&](int d, std::size_t f, std::size_t, std::size_t, bool) {
     ws.limiter_factor[d][f] = 0.0;
   });
   for (int pass = 0; pass < options.limiter_iterations; ++pass) {
@@ -433,14 +465,15 @@ void limited_slurry_flux(const FluidGrid& grid, const OpenGeometry& geometry,
       ws.decrease[c] = fct_cell_factor(ws.room_down[c], dt * granted_gain, dt * loss);
     });
     // A face with A != 0 joins two band cells (outside the band alpha is uniform).
-    for_each_band_face(steps, ws, [&](int d, std::size_t f, std::size_t low, std::size_t high) {
-      const double a = ws.antidiffusive[d][f];
-      if (a == 0.0) return;
-      ws.limiter_factor[d][f] = fct_face_factor(a, ws.increase[low], ws.decrease[low],
-                                                ws.increase[high], ws.decrease[high]);
-    });
+    for_each_band_face(
+        steps, ws, [&](int d, std::size_t f, std::size_t low, std::size_t high, bool) {
+          const double a = ws.antidiffusive[d][f];
+          if (a == 0.0) return;
+          ws.limiter_factor[d][f] = fct_face_factor(a, ws.increase[low], ws.decrease[low],
+                                                    ws.increase[high], ws.decrease[high]);
+        });
   }
-  for_each_band_face(steps, ws, [&](int d, std::size_t f, std::size_t, std::size_t) {
+  for_each_band_face(steps, ws, [&](int d, std::size_t f, std::size_t, std::size_t, bool) {
     const double a = ws.antidiffusive[d][f];
     if (a != 0.0) flux[d][f] += ws.limiter_factor[d][f] * a;
   });
@@ -576,7 +609,7 @@ VofStepStats advect_slurry_fraction(const FluidGrid& grid, const OpenGeometry& g
   // (F1 + F2) / 2 and the mean compensation (alpha^n + alpha^(1)) / 2.
   limited_slurry_flux(grid, geometry, volume_flux, dt, options, ws.stage_alpha, second_volumes, ws,
                       ws.step_flux);
-  for_each_band_face(Steps(grid), ws, [&](int d, std::size_t f, std::size_t, std::size_t) {
+  for_each_band_face(Steps(grid), ws, [&](int d, std::size_t f, std::size_t, std::size_t, bool) {
     ws.step_flux[d][f] = 0.5 * (ws.stage_flux[d][f] + ws.step_flux[d][f]);
   });
   const Clipping last = update_band(grid, ws.step_flux, volume_flux, dt, step_volumes, alpha,
