@@ -219,20 +219,38 @@ void FlowSolver::classify_faces() {
           }
           ghosts_[d].push_back(ghost);
         }
+    // The ghosts whose image stencil reads a ghost face (their own included), in order.
+    std::vector<unsigned char> is_ghost(g.face_count(d), 0);
+    for (const GhostFace& gf : ghosts_[d]) is_ghost[gf.face] = 1;
+    ghosts_again_[d].clear();
+    for (std::size_t at = 0; at < ghosts_[d].size(); ++at) {
+      const auto& stencil = ghosts_[d][at].stencil;
+      if (std::any_of(stencil.begin(), stencil.end(), [&](std::size_t f) { return is_ghost[f]; }))
+        ghosts_again_[d].push_back(at);
+    }
+    ghost_wall_velocity_[d].assign(ghosts_[d].size(), 0.0);
   }
 }
 
-void FlowSolver::fill_wall_values(FaceField& u) const {
+void FlowSolver::fill_wall_values(FaceField& u) {
   for (int d = 0; d < 3; ++d) {
     std::vector<double>& ud = u[d];
     // Two Gauss-Seidel passes: an image stencil may touch other ghosts.
-    for (int pass = 0; pass < 2; ++pass)
-      for (const GhostFace& gf : ghosts_[d]) {
-        double image = 0.0;
-        for (int c = 0; c < 8; ++c) image += gf.weight[c] * ud[gf.stencil[c]];
-        const double wall = wall_.velocity(gf.wall_point)[d];
-        ud[gf.face] = wall + (image - wall) * gf.factor;
-      }
+    // The second pass changes only the ghosts whose stencil reads a ghost face (ghosts_again_, in
+    // the order of ghosts_): the others read the same values as in the first, so they are left.
+    // The wall velocity of each ghost is evaluated once, in the first pass.
+    std::vector<double>& wall = ghost_wall_velocity_[d];
+    const auto set = [&](std::size_t g) {
+      const GhostFace& gf = ghosts_[d][g];
+      double image = 0.0;
+      for (int c = 0; c < 8; ++c) image += gf.weight[c] * ud[gf.stencil[c]];
+      ud[gf.face] = wall[g] + (image - wall[g]) * gf.factor;
+    };
+    for (std::size_t g = 0; g < ghosts_[d].size(); ++g) {
+      wall[g] = wall_.velocity(ghosts_[d][g].wall_point)[d];
+      set(g);
+    }
+    for (std::size_t g : ghosts_again_[d]) set(g);
     for (const MirrorFace& m : mirrors_[d]) ud[m.face] = m.source == no_face ? 0.0 : ud[m.source];
   }
 }

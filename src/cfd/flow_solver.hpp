@@ -234,7 +234,7 @@ class FlowSolver {
   // The fluxes that cancel wall_source() for the VOF step (docs/fluid.md, "Cut cells").
   void update_wall_flux_correction();
   void update_properties();
-  void fill_wall_values(FaceField& u) const;
+  void fill_wall_values(FaceField& u);
   void extend_into_closed(std::vector<double>& field) const;
   void update_edge_viscosity();
   void build_extensions();
@@ -257,6 +257,8 @@ class FlowSolver {
   std::array<std::vector<unsigned char>, 3> active_;  // momentum predicted here
   std::array<std::vector<GhostFace>, 3> ghosts_;
   std::array<std::vector<MirrorFace>, 3> mirrors_;
+  std::array<std::vector<std::size_t>, 3> ghosts_again_;    // indices of ghosts_ (fill_wall_values)
+  std::array<std::vector<double>, 3> ghost_wall_velocity_;  // per ghost, of the last fill
   std::vector<std::size_t> cut_cells_;
   std::vector<RowRun> open_rows_;                                    // open cells
   std::array<std::vector<RowRun>, 3> active_rows_, open_face_rows_;  // active / open faces
