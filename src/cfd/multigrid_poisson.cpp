@@ -69,20 +69,27 @@ void MultigridPoisson::set_coefficients(const FaceField& coefficient) {
   int changed = 0;
 #pragma omp parallel for schedule(static) reduction(| : changed)
   for (int k = 0; k < g.nz; ++k)
-    for (int j = 0; j < g.ny; ++j)
+    for (int j = 0; j < g.ny; ++j) {
+      // Along a row the cell and the three faces below it all advance by one per i.
+      const std::size_t row = g.cell(0, j, k);
+      const double* fx = coefficient[0].data() + g.face(0, 0, j, k);
+      const double* fy = coefficient[1].data() + g.face(1, 0, j, k);
+      const double* fz = coefficient[2].data() + g.face(2, 0, j, k);
+      std::uint8_t* bits_of = pattern_.data() + row;
       for (int i = 0; i < g.nx; ++i) {
-        const std::size_t c = g.cell(i, j, k);
+        const std::size_t c = row + static_cast<std::size_t>(i);
         // Faces on the outer boundary of the box are closed.
-        gx[c] = i > 0 ? coefficient[0][g.face(0, i, j, k)] : 0.0;
-        gy[c] = j > 0 ? coefficient[1][g.face(1, i, j, k)] : 0.0;
-        gz[c] = k > 0 ? coefficient[2][g.face(2, i, j, k)] : 0.0;
+        gx[c] = i > 0 ? fx[i] : 0.0;
+        gy[c] = j > 0 ? fy[i] : 0.0;
+        gz[c] = k > 0 ? fz[i] : 0.0;
         const auto bits =
             static_cast<std::uint8_t>((gx[c] > 0.0) | (gy[c] > 0.0) << 1 | (gz[c] > 0.0) << 2);
-        if (bits != pattern_[c]) {
-          pattern_[c] = bits;
+        if (bits != bits_of[i]) {
+          bits_of[i] = bits;
           changed = 1;
         }
       }
+    }
   pattern_changed = pattern_changed || changed != 0;
 
   for (std::size_t l = 0; l < levels_.size(); ++l) {
@@ -123,6 +130,24 @@ void MultigridPoisson::coarsen_coefficients(std::size_t l) {
       for (int ic = 0; ic < coarse.nx; ++ic) {
         const std::size_t c = ic + coarse.sy * jc + coarse.sz * kc;
         const std::array<int, 3> lo{ic * f[0], jc * f[1], kc * f[2]};
+        if (f == std::array<int, 3>{2, 2, 2} && lo[0] + 2 <= fn[0] && lo[1] + 2 <= fn[1] &&
+            lo[2] + 2 <= fn[2]) {
+          // A whole 2 x 2 x 2 block: the loops below unrolled, the additions in their order.
+          const std::size_t b = lo[0] + fine.sy * lo[1] + fine.sz * lo[2];
+          const std::size_t sy = fine.sy, sz = fine.sz;
+          const std::array<std::array<std::size_t, 3>, 3> across{
+              {{sy, sz, sy + sz}, {1, sz, sz + 1}, {1, sy, sy + 1}}};
+          for (int d = 0; d < 3; ++d) {
+            const double* v = fg[d] + b;
+            double sum = 0.0;
+            sum += v[0];
+            sum += v[across[d][0]];
+            sum += v[across[d][1]];
+            sum += v[across[d][2]];
+            cg[d][c] = sum / 2;
+          }
+          continue;
+        }
         for (int d = 0; d < 3; ++d) {
           // The fine faces at the coarse cell's low face along d: fine index lo[d] along d,
           // the block's cells across.
@@ -470,10 +495,15 @@ MultigridPoisson::Stats MultigridPoisson::solve(const std::vector<double>& rhs,
   stats.relative_residual = r_norm / b_norm;
 
   // Each region's gauge: its lowest cell at 0; inactive cells 0.
-  std::fill(x_out.begin(), x_out.end(), 0.0);
-  for (const Segment& seg : top.segments)
+  const auto all = static_cast<std::ptrdiff_t>(cells);
+#pragma omp parallel for schedule(static) if (top.active >= min_cells_for_threads)
+  for (std::ptrdiff_t c = 0; c < all; ++c) x_out[static_cast<std::size_t>(c)] = 0.0;
+#pragma omp parallel for schedule(static) if (top.active >= min_cells_for_threads)
+  for (std::ptrdiff_t s = 0; s < segments; ++s) {
+    const Segment& seg = top.segments[static_cast<std::size_t>(s)];
     for (std::size_t c = seg.begin; c < seg.end; ++c)
       x_out[c] = x[c] - x[pinned_cell_[static_cast<std::size_t>(component_[c])]];
+  }
   if (!(stats.relative_residual <= options_.tolerance)) {
     std::ostringstream message;
     message << "MultigridPoisson: CG did not converge: relative residual "
