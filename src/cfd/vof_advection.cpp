@@ -181,19 +181,31 @@ OutflowPeak scan_cells(const FluidGrid& grid, const OpenGeometry& geometry,
     const int j = row % grid.ny, k = row / grid.ny;
     OutflowPeak& peak = row_peak[static_cast<std::size_t>(row)];
     const bool inner = j >= margin && j < grid.ny - margin && k >= margin && k < grid.nz - margin;
-    for (int i = 0; i < grid.nx; ++i) {
-      const std::size_t c = grid.cell(i, j, k);
-      if (ws) ws->seed[c] = 0;
+    // Along the row the cell and its three low faces advance by one per i; the row's indices
+    // and arrays are held in locals (the byte stores to ws->seed may alias anything).
+    const int nx = grid.nx;
+    const std::size_t row_cell = grid.cell(0, j, k);
+    const std::array<std::size_t, 3> row_face{grid.face(0, 0, j, k), grid.face(1, 0, j, k),
+                                              grid.face(2, 0, j, k)};
+    const std::array<const double*, 3> flux_of{volume_flux[0].data(), volume_flux[1].data(),
+                                               volume_flux[2].data()};
+    const std::array<const double*, 3> aperture_of{
+        geometry.aperture[0].data(), geometry.aperture[1].data(), geometry.aperture[2].data()};
+    const double* open_of = geometry.open.data();
+    unsigned char* seed_of = ws ? ws->seed.data() : nullptr;
+    for (int i = 0; i < nx; ++i) {
+      const std::size_t c = row_cell + static_cast<std::size_t>(i);
+      if (seed_of) seed_of[c] = 0;
       double outflow = 0.0, touching = 0.0, through_closed_face = 0.0;
       for (int d = 0; d < 3; ++d) {
-        const std::size_t low_face = grid.face(d, i, j, k);
-        const double in_low = volume_flux[d][low_face];
-        const double out_high = volume_flux[d][low_face + face_stride(grid, d)];
+        const std::size_t low_face = row_face[d] + static_cast<std::size_t>(i);
+        const double in_low = flux_of[d][low_face];
+        const double out_high = flux_of[d][low_face + steps.face[d]];
         outflow += std::max(out_high, 0.0) + std::max(-in_low, 0.0);
         touching += std::abs(in_low) + std::abs(out_high);
-        if (!(geometry.aperture[d][low_face] > 0.0)) through_closed_face += std::abs(in_low);
+        if (!(aperture_of[d][low_face] > 0.0)) through_closed_face += std::abs(in_low);
       }
-      const double open = geometry.open[c];
+      const double open = open_of[c];
       if (!std::isfinite(touching) || (open <= 0.0 && touching != 0.0) ||
           through_closed_face != 0.0) {
         row_bad_cell[static_cast<std::size_t>(row)] = i;
@@ -204,20 +216,21 @@ OutflowPeak scan_cells(const FluidGrid& grid, const OpenGeometry& geometry,
       const double smallest = open_after ? std::min(open, (*open_after)[c]) : open;
       const double rate = cell_outflow_rate(outflow, smallest * h3);
       if (rate > peak.rate) peak = {rate, i, j, k};
-      if (!alpha || !inner || i < margin || i >= grid.nx - margin) continue;
-      const double a = (*alpha)[c];
+      if (!alpha || !inner || i < margin || i >= nx - margin) continue;
+      const double* alpha_of = alpha->data();
+      const double a = alpha_of[c];
       row_volume[static_cast<std::size_t>(row)].add(a * open);
       bool seed = a > 0.0 && a < 1.0;
       // A neighbour of another alpha makes a seed if its face joins the two cells; the faces'
       // apertures are read only for such neighbours (rare away from the interface).
       for (int d = 0; d < 3 && !seed; ++d) {
         const std::size_t step = steps.cell[d];
-        const std::size_t low_face = grid.face(d, i, j, k);
-        seed = ((*alpha)[c - step] != a && connects(geometry, d, low_face, c - step, c)) ||
-               ((*alpha)[c + step] != a &&
+        const std::size_t low_face = row_face[d] + static_cast<std::size_t>(i);
+        seed = (alpha_of[c - step] != a && connects(geometry, d, low_face, c - step, c)) ||
+               (alpha_of[c + step] != a &&
                 connects(geometry, d, low_face + steps.face[d], c, c + step));
       }
-      ws->seed[c] = seed ? 1 : 0;
+      seed_of[c] = seed ? 1 : 0;
     }
   }
   OutflowPeak peak;
