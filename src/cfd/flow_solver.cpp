@@ -366,6 +366,17 @@ void FlowSolver::compute_curvature() {
       for (std::size_t f = run.begin; f < run.end; ++f) {
         const int i = static_cast<int>(f - row_start);
         const std::size_t hi = g.cell(i, run.j, run.k), lo = hi - st.cell[d];
+        // Where the smoothed alpha is uniform around the face every difference below is 0 and so
+        // is the normal: tested first, without the divisions.
+        bool uniform = smooth_[hi] == smooth_[lo];
+        for (int a = 0; a < 3 && uniform; ++a)
+          if (a != d)
+            uniform = smooth_[hi + st.cell[a]] == smooth_[hi - st.cell[a]] &&
+                      smooth_[lo + st.cell[a]] == smooth_[lo - st.cell[a]];
+        if (uniform) {
+          normal_[d][f] = 0.0;
+          continue;
+        }
         Vec3 grad;
         for (int a = 0; a < 3; ++a) {
           if (a == d) {
