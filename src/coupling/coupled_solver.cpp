@@ -93,7 +93,8 @@ bool CoupledSolver::dem_sub_cycle(Observer& observer, std::uint64_t end_step) {
     const std::uint64_t step = dem_.step_count();
     if (step % every == 0) {
       ScopedStage timing(timers_, stage_coupling_);
-      exchange_.deposit(dem_.particles());
+      // The interval's last deposit keeps its points' cells for the exchange at its end.
+      exchange_.deposit(dem_.particles(), step % interval() == 0);
     }
     // The interval's last DEM step is observed after the fluid step.
     if (step % interval() == 0) return true;

@@ -44,10 +44,12 @@ FluidCoupling::FluidCoupling(FlowSolver& flow, const CouplingSettings& settings,
 // nominal particle's volume), each thread into its own array: integer sums do not depend on
 // the order of the additions, so the result is the same bit for bit for any thread count.
 // (Atomic adds to one array cost 3.2 ms per deposit of the quick case's 8,307 balls.)
-void FluidCoupling::deposit(const Particles& particles) {
+void FluidCoupling::deposit(const Particles& particles, bool keep_cells) {
   ScopedStage timer(timers_, stage_deposit_);
   const std::size_t n = particles.size();
   const int m = kernel_.sample_count();
+  if (keep_cells) point_cells_.resize(n * static_cast<std::size_t>(m));
+  std::uint32_t* kept = keep_cells ? point_cells_.data() : nullptr;
   const double per_point = 1.0 / (m * volume_unit_);
   const std::size_t cells_total = flow_.grid().cell_count();
   // One buffer per thread, made before the threads start (a resize inside the parallel region
@@ -61,7 +63,8 @@ void FluidCoupling::deposit(const Particles& particles) {
     if (mine.size() != cells_total) mine.assign(cells_total, 0);
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < n; ++p) {
-      std::size_t cells[29];
+      std::uint32_t own[29];
+      std::uint32_t* cells = kept ? kept + p * static_cast<std::size_t>(m) : own;
       kernel_.point_cells(particles.position[p], particles.radius[p], cells);
       const auto share =
           static_cast<std::int64_t>(std::llround(sphere_volume(particles.radius[p]) * per_point));
@@ -69,12 +72,14 @@ void FluidCoupling::deposit(const Particles& particles) {
     }
   }
   ++samples_;
+  cells_kept_ = keep_cells;
 }
 
-std::vector<double> FluidCoupling::take_mean_deposit() {
+std::vector<double>& FluidCoupling::take_mean_deposit() {
   if (samples_ == 0) throw std::logic_error("coupling: no deposit since the last fluid step");
   const auto cells = static_cast<std::ptrdiff_t>(flow_.grid().cell_count());
-  std::vector<double> mean(static_cast<std::size_t>(cells));
+  std::vector<double>& mean = mean_deposit_;
+  mean.resize(static_cast<std::size_t>(cells));
   const double scale = volume_unit_ / samples_;
   // Integer sums: the same for any order of the threads' buffers.
 #pragma omp parallel for schedule(static)
@@ -94,14 +99,19 @@ std::vector<double> FluidCoupling::take_mean_deposit() {
 double FluidCoupling::fluid_fraction_of(const std::vector<double>& volume,
                                         std::vector<double>& eps) const {
   std::vector<double> smoothed = volume;
+  return fluid_fraction_of_smoothing(smoothed, eps);
+}
+
+double FluidCoupling::fluid_fraction_of_smoothing(std::vector<double>& smoothed,
+                                                  std::vector<double>& eps) const {
   kernel_.smooth(smoothed);
   const std::vector<double>& open = flow_.geometry().open;
   const double h3 = flow_.grid().cell_volume(), lowest = settings_.min_fluid_fraction;
-  eps.assign(smoothed.size(), 1.0);
+  eps.resize(smoothed.size());
   const auto cells = static_cast<std::ptrdiff_t>(smoothed.size());
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t c = 0; c < cells; ++c)
-    if (open[c] != 0.0) eps[c] = 1.0 - smoothed[c] / (open[c] * h3);
+    eps[c] = open[c] != 0.0 ? 1.0 - smoothed[c] / (open[c] * h3) : 1.0;
   // The clipped volume summed in cell order (the same bits on any thread count).
   double clipped = 0.0;
   for (std::ptrdiff_t c = 0; c < cells; ++c)
@@ -124,67 +134,85 @@ void FluidCoupling::start(const Particles& particles) {
   samples_ = 0;
   deposit(particles);
   std::vector<double> eps;
-  last_.clipped_volume = fluid_fraction_of(take_mean_deposit(), eps);
+  last_.clipped_volume = fluid_fraction_of_smoothing(take_mean_deposit(), eps);
   keep_solid_fraction(eps);
   flow_.start_fluid_fraction(eps);
 }
 
 void FluidCoupling::locate(const Particles& particles) {
   const std::size_t n = particles.size(), m = static_cast<std::size_t>(kernel_.sample_count());
-  point_cells_.resize(n * m);
+  if (!(cells_kept_ && point_cells_.size() == n * m)) {
+    point_cells_.resize(n * m);
 #pragma omp parallel for schedule(static)
-  for (std::size_t p = 0; p < n; ++p)
-    kernel_.point_cells(particles.position[p], particles.radius[p], &point_cells_[p * m]);
+    for (std::size_t p = 0; p < n; ++p)
+      kernel_.point_cells(particles.position[p], particles.radius[p], &point_cells_[p * m]);
+  }
+  cells_kept_ = false;
   // The points by cell (a counting sort, stable: particle-major within each cell).
   const std::size_t cells = flow_.grid().cell_count();
   cell_points_.assign(cells + 1, 0);
-  for (std::size_t c : point_cells_) ++cell_points_[c + 1];
+  for (std::uint32_t c : point_cells_) ++cell_points_[c + 1];
   for (std::size_t c = 0; c < cells; ++c) cell_points_[c + 1] += cell_points_[c];
   point_particle_.resize(point_cells_.size());
   fill_.assign(cell_points_.begin(), cell_points_.end() - 1);
-  for (std::size_t e = 0; e < point_cells_.size(); ++e)
-    point_particle_[fill_[point_cells_[e]]++] = static_cast<std::uint32_t>(e / m);
+  const std::uint32_t* point = point_cells_.data();
+  for (std::size_t p = 0; p < n; ++p)
+    for (std::size_t k = 0; k < m; ++k)
+      point_particle_[fill_[*point++]++] = static_cast<std::uint32_t>(p);
 }
 
-// D: each particle's value in equal shares to the cells of its points, gathered per cell in
-// the particles' order (the same sums as a scatter over the particles in order).
-void FluidCoupling::deposit_located(const std::vector<double>& per_particle,
-                                    std::vector<double>& field) const {
+// D: each particle's K_p and K_p v_p in equal shares to the cells of its points, gathered per
+// cell in the particles' order (the same sums as a scatter over the particles in order).
+void FluidCoupling::deposit_drag_located(const Particles& particles,
+                                         std::array<std::vector<double>, 4>& field) const {
   const std::size_t m = static_cast<std::size_t>(kernel_.sample_count());
   const double share = 1.0 / static_cast<double>(m);
   const auto cells = static_cast<std::ptrdiff_t>(cell_points_.size()) - 1;
+  const double* coefficient = drag_coefficient_.data();
+  const double *vx = particles.velocity.x.data(), *vy = particles.velocity.y.data(),
+               *vz = particles.velocity.z.data();
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t c = 0; c < cells; ++c) {
     const std::uint32_t begin = cell_points_[c], end = cell_points_[c + 1];
     if (begin == end) continue;
-    double sum = field[c];
-    for (std::uint32_t e = begin; e < end; ++e) sum += per_particle[point_particle_[e]] * share;
-    field[c] = sum;
+    double k = field[0][c], kx = field[1][c], ky = field[2][c], kz = field[3][c];
+    for (std::uint32_t e = begin; e < end; ++e) {
+      const std::uint32_t p = point_particle_[e];
+      const double K = coefficient[p];
+      k += K * share;
+      kx += K * vx[p] * share;
+      ky += K * vy[p] * share;
+      kz += K * vz[p] * share;
+    }
+    field[0][c] = k;
+    field[1][c] = kx;
+    field[2][c] = ky;
+    field[3][c] = kz;
   }
 }
 
-// D^T: the mean of a field over each particle's points.
-std::vector<double> FluidCoupling::sample_located(const std::vector<double>& field) const {
+// D^T: the mean of each field over each particle's points.
+template <std::size_t N>
+void FluidCoupling::sample_located(const std::array<const std::vector<double>*, N>& fields,
+                                   const std::array<std::vector<double>*, N>& at_particles) const {
   const std::size_t m = static_cast<std::size_t>(kernel_.sample_count());
   const std::size_t n = point_cells_.size() / m;
-  std::vector<double> out(n);
+  std::array<const double*, N> from;
+  std::array<double*, N> to;
+  for (std::size_t q = 0; q < N; ++q) {
+    at_particles[q]->resize(n);
+    from[q] = fields[q]->data();
+    to[q] = at_particles[q]->data();
+  }
 #pragma omp parallel for schedule(static)
   for (std::size_t p = 0; p < n; ++p) {
-    double sum = 0.0;
-    for (std::size_t k = 0; k < m; ++k) sum += field[point_cells_[p * m + k]];
-    out[p] = sum / static_cast<double>(m);
+    const std::uint32_t* cells = &point_cells_[p * m];
+    for (std::size_t q = 0; q < N; ++q) {
+      double sum = 0.0;
+      for (std::size_t k = 0; k < m; ++k) sum += from[q][cells[k]];
+      to[q][p] = sum / static_cast<double>(m);
+    }
   }
-  return out;
-}
-
-std::vector<double> FluidCoupling::cell_field_at_particles(std::vector<double> cells) const {
-  kernel_.smooth(cells);
-  return sample_located(cells);
-}
-
-std::vector<double> FluidCoupling::face_component_at_particles(const std::vector<double>& faces,
-                                                               int d) const {
-  return cell_field_at_particles(kernel_.to_cells(faces, d));
 }
 
 FlowStepInfo FluidCoupling::advance(const Particles& particles, double dt) {
@@ -200,12 +228,12 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt) {
   const double h3 = g.cell_volume();
   const FluidProperties& fluid = flow_.fluid();
   last_ = ExchangeTotals{};
-  std::vector<double> eps_new;
+  const std::vector<double>& eps_new = eps_new_;
   {
     // 1. The interval's mean deposit gives eps at its end.
     if (samples_ == 0) deposit(particles);
     ScopedStage timer(timers_, stage_deposit_);
-    last_.clipped_volume = fluid_fraction_of(take_mean_deposit(), eps_new);
+    last_.clipped_volume = fluid_fraction_of_smoothing(take_mean_deposit(), eps_new_);
     keep_solid_fraction(eps_new);
     locate(particles);
   }
@@ -213,74 +241,87 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt) {
   //     Euler over dt): it keeps the charge's motion and removes the contact-scale jitter
   //     whose d(eps)/dt would otherwise drive pressure spikes (docs/coupling.md section 5).
   //     The drag keeps the particles' own eps.
-  eps_fluid_ = eps_new;
   if (settings_.fluid_fraction_time > 0.0 && flow_.porous()) {
     const double follow = dt / (settings_.fluid_fraction_time + dt);
     const std::vector<double>& before = flow_.fluid_fraction();
+    eps_fluid_.resize(eps_new.size());
 #pragma omp parallel for schedule(static)
     for (std::size_t c = 0; c < eps_fluid_.size(); ++c)
       eps_fluid_[c] = before[c] + follow * (eps_new[c] - before[c]);
+  } else {
+    eps_fluid_ = eps_new;
   }
   {
     // 2. Drag coefficients from the fluid state u^n at the particles, and the fluid's
     //    implicit source from the same coefficients and kernel (docs/coupling.md section 4).
     ScopedStage timer(timers_, stage_interpolate_);
-    std::array<std::vector<double>, 3> u;
-    for (int d = 0; d < 3; ++d)
-      u[d] = smoothed_velocity_valid_ ? sample_located(smoothed_velocity_[d])
-                                      : face_component_at_particles(flow_.velocity()[d], d);
-    const std::vector<double> alpha = cell_field_at_particles(flow_.slurry_fraction());
-    const std::vector<double> eps = sample_located(eps_new);
+    alpha_smoothed_ = flow_.slurry_fraction();
+    if (smoothed_velocity_valid_) {
+      kernel_.smooth(alpha_smoothed_);
+    } else {
+      for (int d = 0; d < 3; ++d) kernel_.to_cells(flow_.velocity()[d], d, smoothed_velocity_[d]);
+      std::vector<double>* fields[] = {&smoothed_velocity_[0], &smoothed_velocity_[1],
+                                       &smoothed_velocity_[2], &alpha_smoothed_};
+      kernel_.smooth(fields, 4);
+    }
+    sample_located<5>({&smoothed_velocity_[0], &smoothed_velocity_[1], &smoothed_velocity_[2],
+                       &alpha_smoothed_, &eps_new},
+                      {&u_at_[0], &u_at_[1], &u_at_[2], &alpha_at_, &eps_at_});
     drag_coefficient_.resize(n);
 #pragma omp parallel for schedule(static)
     for (std::size_t p = 0; p < n; ++p) {
-      const double a = std::clamp(alpha[p], 0.0, 1.0);
+      const double a = std::clamp(alpha_at_[p], 0.0, 1.0);
       DragInput in;
-      in.fluid_fraction = std::clamp(eps[p], settings_.min_fluid_fraction, 1.0);
+      in.fluid_fraction = std::clamp(eps_at_[p], settings_.min_fluid_fraction, 1.0);
       in.diameter = 2.0 * particles.radius[p];
       in.fluid_density = a * fluid.slurry_density + (1.0 - a) * fluid.air_density;
       in.fluid_viscosity = a * fluid.slurry_viscosity + (1.0 - a) * fluid.air_viscosity;
-      in.slip_speed = norm(Vec3{u[0][p], u[1][p], u[2][p]} - particles.velocity[p]);
+      in.slip_speed = norm(Vec3{u_at_[0][p], u_at_[1][p], u_at_[2][p]} - particles.velocity[p]);
       drag_coefficient_[p] = drag_coefficient(settings_.drag, in);
     }
-    FaceField beta = make_face_field(g), beta_v = make_face_field(g);
-    std::vector<double> cell(g.cell_count());
-    std::vector<double> per_particle(n);
-    for (int d = -1; d < 3; ++d) {
-      std::fill(cell.begin(), cell.end(), 0.0);
-      for (std::size_t p = 0; p < n; ++p)
-        per_particle[p] = drag_coefficient_[p] * (d < 0 ? 1.0 : particles.velocity[p][d]);
-      deposit_located(per_particle, cell);
-      kernel_.smooth(cell);
-      for (double& v : cell) v /= h3;
-      if (d < 0) {
-        for (int e = 0; e < 3; ++e) kernel_.add_to_faces(cell, e, beta[e]);
-      } else {
-        kernel_.add_to_faces(cell, d, beta_v[d]);
-      }
+    // K and K v per cell: deposited, smoothed, per unit volume.
+    const std::size_t cells = g.cell_count();
+    for (std::vector<double>& field : drag_cells_) field.resize(cells);
+#pragma omp parallel for schedule(static)
+    for (std::size_t c = 0; c < cells; ++c)
+      for (std::vector<double>& field : drag_cells_) field[c] = 0.0;
+    deposit_drag_located(particles, drag_cells_);
+    std::vector<double>* fields[] = {&drag_cells_[0], &drag_cells_[1], &drag_cells_[2],
+                                     &drag_cells_[3]};
+    kernel_.smooth(fields, 4);
+#pragma omp parallel for schedule(static)
+    for (std::size_t c = 0; c < cells; ++c)
+      for (std::vector<double>& field : drag_cells_) field[c] /= h3;
+    for (int d = 0; d < 3; ++d) {
+      beta_[d].resize(g.face_count(d));
+      beta_v_[d].resize(g.face_count(d));
+      std::fill(beta_[d].begin(), beta_[d].end(), 0.0);
+      std::fill(beta_v_[d].begin(), beta_v_[d].end(), 0.0);
     }
-    // Per unit fluid volume (model A divides the momentum equation by eps_f).
+    for (int e = 0; e < 3; ++e) kernel_.add_to_faces(drag_cells_[0], e, beta_[e]);
+    for (int d = 0; d < 3; ++d) kernel_.add_to_faces(drag_cells_[1 + d], d, beta_v_[d]);
+    // Per unit fluid volume (model A divides the momentum equation by eps_f). The source the
+    // fluid will feel, sum_f beta_f (v_f - u_f^{n+1}) h^3, needs u^{n+1}: beta and beta v are
+    // kept.
     FaceField coefficient = make_face_field(g), velocity = make_face_field(g);
     for (int d = 0; d < 3; ++d) {
       const std::size_t stride = cell_stride(g, d);
       const auto nd = g.face_dims(d);
+      const std::vector<double>& beta = beta_[d];
+      const std::vector<double>& beta_v = beta_v_[d];
 #pragma omp parallel for schedule(static)
       for (int k = 0; k < nd[2]; ++k)
         for (int j = 0; j < nd[1]; ++j)
           for (int i = 0; i < nd[0]; ++i) {
             const std::size_t f = g.face(d, i, j, k);
-            if (beta[d][f] == 0.0) continue;
+            if (beta[f] == 0.0) continue;
             const std::size_t hi = g.cell(i, j, k), lo = hi - stride;
             const double eps_face = 0.5 * (eps_fluid_[hi] + eps_fluid_[lo]);
-            coefficient[d][f] = beta[d][f] / eps_face;
-            velocity[d][f] = beta_v[d][f] / beta[d][f];
+            coefficient[d][f] = beta[f] / eps_face;
+            velocity[d][f] = beta_v[f] / beta[f];
           }
     }
-    flow_.set_momentum_exchange(coefficient, velocity);
-    // The source the fluid will feel, sum_f beta_f (v_f - u_f^{n+1}) h^3, needs u^{n+1}:
-    // keep beta and beta v.
-    beta_ = std::move(beta);
-    beta_v_ = std::move(beta_v);
+    flow_.set_momentum_exchange(std::move(coefficient), std::move(velocity));
   }
 }
 
@@ -292,12 +333,13 @@ FlowStepInfo FluidCoupling::step_fluid(double dt) {
     //    linearly from the last step's value to the new one.
     ScopedStage timer(timers_, stage_fluid_);
     smoothed_velocity_valid_ = false;
-    const std::vector<double> eps_old = flow_.porous() ? flow_.fluid_fraction() : eps_fluid_;
+    eps_old_ = flow_.porous() ? flow_.fluid_fraction() : eps_fluid_;
+    const std::vector<double>& eps_old = eps_old_;
     flow_.set_fluid_fraction(eps_fluid_);
     const double stable = flow_.stable_step();
     const int sub = std::max(1, static_cast<int>(std::ceil(dt / stable - 1e-9)));
-    std::vector<double> eps_sub(eps_fluid_.size());
-    mean_velocity_ = make_face_field(g);
+    std::vector<double> eps_sub(sub > 1 ? eps_fluid_.size() : 0);
+    for (int d = 0; d < 3; ++d) mean_velocity_[d].resize(g.face_count(d));
     for (int s = 1; s <= sub; ++s) {
       if (sub > 1) {
         const double w = static_cast<double>(s) / sub;
@@ -312,8 +354,9 @@ FlowStepInfo FluidCoupling::step_fluid(double dt) {
       for (int d = 0; d < 3; ++d) {
         const std::vector<double>& u = flow_.velocity()[d];
         std::vector<double>& m = mean_velocity_[d];
+        const bool first = s == 1;  // the sum starts from 0 at the first sub-step
 #pragma omp parallel for schedule(static)
-        for (std::size_t f = 0; f < u.size(); ++f) m[f] += u[f] / sub;
+        for (std::size_t f = 0; f < u.size(); ++f) m[f] = (first ? 0.0 : m[f]) + u[f] / sub;
       }
       info.pressure_iterations += step.pressure_iterations;
       info.pressure_residual = std::max(info.pressure_residual, step.pressure_residual);
@@ -335,28 +378,18 @@ void FluidCoupling::forces_on_particles(const Particles& particles) {
     // 4. Forces on the particles from u^{n+1} (the mean over sub-steps) and p^{n+1}, held
     //    over the next interval.
     ScopedStage timer(timers_, stage_interpolate_);
-    std::array<std::vector<double>, 3> u, grad_p;
-    std::array<std::vector<double>, 3> share;
     // Without sub-steps the mean velocity is the fluid's u^{n+1} itself: its smoothed cell
     // values serve the next interval's drag coefficients too.
     const bool keep = last_.sub_steps == 1;
-    for (int d = 0; d < 3; ++d) {
-      if (keep) {
-        smoothed_velocity_[d] = kernel_.to_cells(flow_.velocity()[d], d);
-        kernel_.smooth(smoothed_velocity_[d]);
-        u[d] = sample_located(smoothed_velocity_[d]);
-      } else {
-        u[d] = face_component_at_particles(mean_velocity[d], d);
-      }
-      share[d] = sample_located(momentum_share_[d]);
-    }
-    smoothed_velocity_valid_ = keep;
+    for (int d = 0; d < 3; ++d)
+      kernel_.to_cells(keep ? flow_.velocity()[d] : mean_velocity[d], d, smoothed_velocity_[d]);
     const std::vector<double> p = flow_.pressure();
     const auto& active = flow_.active_faces();
     for (int d = 0; d < 3; ++d) {
       const std::size_t stride = cell_stride(g, d);
       const auto nd = g.face_dims(d);
-      std::vector<double> gradient(g.face_count(d), 0.0);
+      std::vector<double>& gradient = gradient_[d];
+      gradient.assign(g.face_count(d), 0.0);
 #pragma omp parallel for schedule(static)
       for (int k = 1; k < nd[2] - 1; ++k)
         for (int j = 1; j < nd[1] - 1; ++j)
@@ -366,8 +399,21 @@ void FluidCoupling::forces_on_particles(const Particles& particles) {
             const std::size_t hi = g.cell(i, j, k), lo = hi - stride;
             gradient[f] = (p[hi] - p[lo]) / g.h;
           }
-      grad_p[d] = face_component_at_particles(gradient, d);
+      kernel_.to_cells(gradient, d, gradient_cells_[d]);
     }
+    std::vector<double>* fields[] = {&smoothed_velocity_[0], &smoothed_velocity_[1],
+                                     &smoothed_velocity_[2], &gradient_cells_[0],
+                                     &gradient_cells_[1],    &gradient_cells_[2]};
+    kernel_.smooth(fields, 6);
+    smoothed_velocity_valid_ = keep;
+    sample_located<9>({&smoothed_velocity_[0], &smoothed_velocity_[1], &smoothed_velocity_[2],
+                       &momentum_share_[0], &momentum_share_[1], &momentum_share_[2],
+                       &gradient_cells_[0], &gradient_cells_[1], &gradient_cells_[2]},
+                      {&u_at_[0], &u_at_[1], &u_at_[2], &share_at_[0], &share_at_[1], &share_at_[2],
+                       &grad_p_at_[0], &grad_p_at_[1], &grad_p_at_[2]});
+    const std::array<std::vector<double>, 3>& u = u_at_;
+    const std::array<std::vector<double>, 3>& share = share_at_;
+    const std::array<std::vector<double>, 3>& grad_p = grad_p_at_;
     forces_.resize(n);
     drags_.resize(n);
     pressures_.resize(n);

@@ -44,8 +44,10 @@ class FluidCoupling {
  public:
   FluidCoupling(FlowSolver& flow, const CouplingSettings& settings, double particle_diameter);
 
-  // One sample of the particles' volume for the interval's mean.
-  void deposit(const Particles& particles);
+  // One sample of the particles' volume for the interval's mean. With `keep_cells`, the cells of
+  // the particles' sample points are kept for the exchange that follows at these positions
+  // (the interval's last deposit): exchange_to_fluid() then does not locate them again.
+  void deposit(const Particles& particles, bool keep_cells = false);
   // The fluid fraction now from the particles alone (no mean), and the same set as the fluid's
   // present state: call before the slurry is filled.
   void start(const Particles& particles);
@@ -80,28 +82,35 @@ class FluidCoupling {
   double fluid_fraction_of(const std::vector<double>& volume, std::vector<double>& eps) const;
 
  private:
+  // fluid_fraction_of, smoothing `volume` in place.
+  double fluid_fraction_of_smoothing(std::vector<double>& volume, std::vector<double>& eps) const;
   void keep_solid_fraction(const std::vector<double>& eps);
-  // Cells of every particle's sample points, found once per advance().
+  // Cells of every particle's sample points, found once per advance() (or kept from the
+  // interval's last deposit).
   void locate(const Particles& particles);
-  void deposit_located(const std::vector<double>& per_particle, std::vector<double>& field) const;
-  std::vector<double> sample_located(const std::vector<double>& smoothed) const;
-  // Smoothed cell field of component d of a face field, sampled at the particles.
-  std::vector<double> face_component_at_particles(const std::vector<double>& faces, int d) const;
-  std::vector<double> cell_field_at_particles(std::vector<double> cells) const;
+  // D for the drag: K_p and K_p v_p in equal shares to the cells of each particle's points,
+  // gathered per cell in the particles' order, added to the four fields.
+  void deposit_drag_located(const Particles& particles,
+                            std::array<std::vector<double>, 4>& field) const;
+  // D^T: the mean of each of N cell fields over each particle's points.
+  template <std::size_t N>
+  void sample_located(const std::array<const std::vector<double>*, N>& fields,
+                      const std::array<std::vector<double>*, N>& at_particles) const;
 
   FlowSolver& flow_;
   CouplingSettings settings_;
   double diameter_;
   ParticleGrid kernel_;
-  // The mean of the interval's deposits, and a restart of the sums.
-  std::vector<double> take_mean_deposit();
+  // The mean of the interval's deposits (in mean_deposit_), and a restart of the sums.
+  std::vector<double>& take_mean_deposit();
 
   // The interval's deposits, in volume_unit_, one array per thread.
   std::vector<std::vector<std::int64_t>> volume_units_;
   double volume_unit_ = 0.0;            // m^3
   std::vector<double> solid_fraction_;  // 1 - eps of the last step, for the VTK frames
   int samples_ = 0;
-  std::vector<std::size_t> point_cells_;  // particle-major, sample_count() per particle
+  std::vector<std::uint32_t> point_cells_;  // particle-major, sample_count() per particle
+  bool cells_kept_ = false;                 // point_cells_ are those of the last deposit
   // The same points by cell: the particles of cell c's points are point_particle_[
   // cell_points_[c] .. cell_points_[c + 1]), in the order of point_cells_ (so that a gather
   // adds in the order of a particle-major scatter, with the same bits, on any thread count).
@@ -118,7 +127,14 @@ class FluidCoupling {
   FaceField mean_velocity_;        // u^{n+1}: the mean over the last step's sub-steps
   std::vector<Vec3> forces_;
   std::vector<Vec3> drags_, pressures_;  // the two parts of forces_, for the totals
-  std::vector<std::uint32_t> fill_;      // scratch of locate()
+  // Work arrays of a step, kept so that a step allocates nothing once warm.
+  std::vector<std::uint32_t> fill_;  // of locate()
+  std::vector<double> mean_deposit_, eps_new_, eps_old_;
+  std::vector<double> alpha_smoothed_;
+  std::array<std::vector<double>, 4> drag_cells_;  // K and K v_d deposited, smoothed, per m^3
+  std::array<std::vector<double>, 3> gradient_, gradient_cells_;
+  std::array<std::vector<double>, 3> u_at_, share_at_, grad_p_at_;  // per particle
+  std::vector<double> alpha_at_, eps_at_;
   ExchangeTotals last_;
   StageTimers timers_;
   int stage_deposit_, stage_interpolate_, stage_fluid_;

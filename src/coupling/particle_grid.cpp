@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <deque>
 #include <limits>
 #include <stdexcept>
@@ -12,7 +13,7 @@ namespace millsim {
 
 namespace {
 
-constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
 constexpr double largest_sweep_weight = 1.0 / 6.0;  // keeps every sweep a convex average
 
 }  // namespace
@@ -29,6 +30,17 @@ ParticleGrid::ParticleGrid(const FluidGrid& grid, const OpenGeometry& geometry,
   } else {
     throw std::invalid_argument("sample points: 29 or 1 expected");
   }
+  axis_index_.resize(unit_points_.size());
+  for (std::size_t k = 0; k < unit_points_.size(); ++k)
+    for (int a = 0; a < 3; ++a) {
+      // Distinct by bits (0.0 and -0.0 apart), so each point keeps its own coordinate.
+      std::vector<double>& values = axis_values_[a];
+      const double v = unit_points_[k][a];
+      std::size_t i = 0;
+      while (i < values.size() && std::memcmp(&values[i], &v, sizeof v) != 0) ++i;
+      if (i == values.size()) values.push_back(v);
+      axis_index_[k][a] = static_cast<std::uint8_t>(i);
+    }
   if (!(options.kernel_width >= 0.0) || !std::isfinite(options.kernel_width))
     throw std::invalid_argument("kernel width: a finite number >= 0 expected");
   // m sweeps of weight lambda spread a point over variance 2 m lambda h^2 per axis.
@@ -39,11 +51,12 @@ ParticleGrid::ParticleGrid(const FluidGrid& grid, const OpenGeometry& geometry,
 
   // Closed cells hand what falls in them to the nearest open cell (breadth first, by faces).
   const std::size_t n = grid.cell_count();
+  if (n >= none) throw std::invalid_argument("particle grid: more cells than 32-bit indices hold");
   receiver_.assign(n, none);
   std::deque<std::size_t> queue;
   for (std::size_t c = 0; c < n; ++c)
     if (geometry.open[c] > 0.0) {
-      receiver_[c] = c;
+      receiver_[c] = static_cast<std::uint32_t>(c);
       queue.push_back(c);
     }
   while (!queue.empty()) {
@@ -77,20 +90,21 @@ void ParticleGrid::build_sweep_stencils() {
         const std::size_t c = g.cell(i, j, k);
         if (geometry_.open[c] <= 0.0) continue;
         const std::array<int, 3> ijk{i, j, k};
-        BoundaryStencil b{c, {}, {}};
+        const auto c32 = static_cast<std::uint32_t>(c);
+        BoundaryStencil b{c32, {}, {}};
         bool whole = true;
         for (int d = 0; d < 3; ++d) {
           const std::size_t f = g.face(d, i, j, k);
           for (int side = 0; side < 2; ++side) {
             const int slot = 2 * d + side;
-            b.neighbour[slot] = c;
+            b.neighbour[slot] = c32;
             b.aperture[slot] = 0.0;
             const bool inside = side == 0 ? ijk[d] > 0 : ijk[d] + 1 < dims[d];
             if (inside) {
               const std::size_t nb = side == 0 ? c - cell_stride(g, d) : c + cell_stride(g, d);
               const double a = geometry_.aperture[d][side == 0 ? f : f + face_stride(g, d)];
               if (a > 0.0 && geometry_.open[nb] > 0.0) {
-                b.neighbour[slot] = nb;
+                b.neighbour[slot] = static_cast<std::uint32_t>(nb);
                 b.aperture[slot] = a;
               }
             }
@@ -98,7 +112,7 @@ void ParticleGrid::build_sweep_stencils() {
           }
         }
         if (whole)
-          interior_.push_back(c);
+          interior_.push_back(c32);
         else
           boundary_.push_back(b);
       }
@@ -116,12 +130,12 @@ std::size_t ParticleGrid::cell_of(const Vec3& x) const {
 void ParticleGrid::deposit(const Vec3& centre, double radius, double value,
                            std::vector<double>& field) const {
   const double share = value / static_cast<double>(unit_points_.size());
-  std::size_t cells[29];
+  std::uint32_t cells[29];
   point_cells(centre, radius, cells);
   for (std::size_t k = 0; k < unit_points_.size(); ++k) field[cells[k]] += share;
 }
 
-void ParticleGrid::point_cells(const Vec3& centre, double radius, std::size_t* out) const {
+void ParticleGrid::point_cells(const Vec3& centre, double radius, std::uint32_t* out) const {
   const FluidGrid& g = grid_;
   const double inverse_h = 1.0 / g.h;
   // The common case: every point lies within one cell of the centre's cell (the outer shell
@@ -142,74 +156,103 @@ void ParticleGrid::point_cells(const Vec3& centre, double radius, std::size_t* o
     for (const Vec3& u : unit_points_) *out++ = receiver_[cell_of(centre + radius * u)];
     return;
   }
-  const std::size_t first = g.cell(base[0], base[1], base[2]);
-  const std::ptrdiff_t sy = g.nx, sz = static_cast<std::ptrdiff_t>(g.nx) * g.ny;
+  const std::ptrdiff_t first = static_cast<std::ptrdiff_t>(g.cell(base[0], base[1], base[2]));
+  const std::array<std::ptrdiff_t, 3> stride{1, g.nx, static_cast<std::ptrdiff_t>(g.nx) * g.ny};
   const double scale = radius * inverse_h;
-  for (const Vec3& u : unit_points_) {
-    // fraction + offset lies in (-1, 2): shifted by 1 it truncates to 0, 1 or 2.
-    const int dx = static_cast<int>(fraction[0] + scale * u.x + 1.0) - 1;
-    const int dy = static_cast<int>(fraction[1] + scale * u.y + 1.0) - 1;
-    const int dz = static_cast<int>(fraction[2] + scale * u.z + 1.0) - 1;
-    *out++ = receiver_[static_cast<std::size_t>(static_cast<std::ptrdiff_t>(first) + dx + dy * sy +
-                                                dz * sz)];
+  // Index offset along each axis for each distinct coordinate: fraction + offset lies in
+  // (-1, 2), shifted by 1 it truncates to 0, 1 or 2.
+  std::array<std::array<std::ptrdiff_t, sample_point_count>, 3> offset;
+  for (int a = 0; a < 3; ++a) {
+    const std::vector<double>& values = axis_values_[a];
+    for (std::size_t i = 0; i < values.size(); ++i)
+      offset[a][i] = (static_cast<int>(fraction[a] + scale * values[i] + 1.0) - 1) * stride[a];
   }
+  const std::uint32_t* receiver = receiver_.data();
+  for (const std::array<std::uint8_t, 3>& i : axis_index_)
+    *out++ = receiver[first + offset[0][i[0]] + offset[1][i[1]] + offset[2][i[2]]];
 }
 
 double ParticleGrid::sample(const Vec3& centre, double radius,
                             const std::vector<double>& field) const {
   double sum = 0.0;
-  std::size_t cells[29];
+  std::uint32_t cells[29];
   point_cells(centre, radius, cells);
   for (std::size_t k = 0; k < unit_points_.size(); ++k) sum += field[cells[k]];
   return sum / static_cast<double>(unit_points_.size());
 }
 
-void ParticleGrid::smooth(std::vector<double>& field) const {
-  if (sweeps_ == 0) return;
+void ParticleGrid::sweep(const double* f, double* next) const {
   const FluidGrid& g = grid_;
   const std::ptrdiff_t sy = g.nx, sz = static_cast<std::ptrdiff_t>(g.nx) * g.ny;
-  // Closed cells keep their values in both buffers; each sweep writes the open cells.
-  scratch_ = field;
-  std::vector<double>* from = &field;
-  std::vector<double>* to = &scratch_;
   const std::ptrdiff_t interior = static_cast<std::ptrdiff_t>(interior_.size()),
                        boundary = static_cast<std::ptrdiff_t>(boundary_.size());
-  for (int sweep = 0; sweep < sweeps_; ++sweep) {
-    const double* f = from->data();
-    double* next = to->data();
-#pragma omp parallel
-    {
+  const std::uint32_t* cells = interior_.data();
+  const double weight = weight_;
 #pragma omp for schedule(static) nowait
-      for (std::ptrdiff_t n = 0; n < interior; ++n) {
-        const std::ptrdiff_t c = static_cast<std::ptrdiff_t>(interior_[n]);
-        const double centre = f[c];
-        double change = 0.0;
-        change += f[c - 1] - centre;
-        change += f[c + 1] - centre;
-        change += f[c - sy] - centre;
-        change += f[c + sy] - centre;
-        change += f[c - sz] - centre;
-        change += f[c + sz] - centre;
-        next[c] = centre + weight_ * change;
-      }
-#pragma omp for schedule(static)
-      for (std::ptrdiff_t n = 0; n < boundary; ++n) {
-        const BoundaryStencil& b = boundary_[n];
-        const double centre = f[b.cell];
-        double change = 0.0;
-        for (int slot = 0; slot < 6; ++slot)
-          change += b.aperture[slot] * (f[b.neighbour[slot]] - centre);
-        next[b.cell] = centre + weight_ * change;
-      }
-    }
-    std::swap(from, to);
+  for (std::ptrdiff_t n = 0; n < interior; ++n) {
+    const std::ptrdiff_t c = cells[n];
+    const double centre = f[c];
+    double change = 0.0;
+    change += f[c - 1] - centre;
+    change += f[c + 1] - centre;
+    change += f[c - sy] - centre;
+    change += f[c + sy] - centre;
+    change += f[c - sz] - centre;
+    change += f[c + sz] - centre;
+    next[c] = centre + weight * change;
   }
-  if (from != &field) field.swap(*from);
+#pragma omp for schedule(static) nowait
+  for (std::ptrdiff_t n = 0; n < boundary; ++n) {
+    const BoundaryStencil& b = boundary_[n];
+    const double centre = f[b.cell];
+    double change = 0.0;
+    for (int slot = 0; slot < 6; ++slot)
+      change += b.aperture[slot] * (f[b.neighbour[slot]] - centre);
+    next[b.cell] = centre + weight * change;
+  }
+}
+
+void ParticleGrid::smooth(std::vector<double>* const* fields, std::size_t count) const {
+  if (sweeps_ == 0 || count == 0) return;
+  const std::size_t cells = grid_.cell_count();
+  for (std::vector<double>& buffer : scratch_)
+    if (buffer.size() != cells) buffer.assign(cells, 0.0);
+  // Sweep s reads the field (s = 0) or the buffer the sweep before wrote, and writes buffer A,
+  // B, A, ... or, at the last sweep, the field. One sweep alone goes to A and back by a copy of
+  // the open cells. The fields one after the other, through the same two buffers.
+  const int sweeps = sweeps_;
+  const auto interior = static_cast<std::ptrdiff_t>(interior_.size()),
+             boundary = static_cast<std::ptrdiff_t>(boundary_.size());
+#pragma omp parallel
+  for (std::size_t q = 0; q < count; ++q) {
+    double* field = fields[q]->data();
+    for (int s = 0; s < sweeps; ++s) {
+      const double* from = s == 0 ? field : scratch_[(s - 1) % 2].data();
+      double* to = s == sweeps - 1 && s > 0 ? field : scratch_[s % 2].data();
+      sweep(from, to);
+#pragma omp barrier
+    }
+    if (sweeps == 1) {
+      const double* from = scratch_[0].data();
+#pragma omp for schedule(static) nowait
+      for (std::ptrdiff_t n = 0; n < interior; ++n) field[interior_[n]] = from[interior_[n]];
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t n = 0; n < boundary; ++n)
+        field[boundary_[n].cell] = from[boundary_[n].cell];
+    }
+  }
 }
 
 std::vector<double> ParticleGrid::to_cells(const std::vector<double>& face_values, int d) const {
+  std::vector<double> cells;
+  to_cells(face_values, d, cells);
+  return cells;
+}
+
+void ParticleGrid::to_cells(const std::vector<double>& face_values, int d,
+                            std::vector<double>& cells) const {
   const FluidGrid& g = grid_;
-  std::vector<double> cells(g.cell_count(), 0.0);
+  cells.resize(g.cell_count());
   const std::vector<unsigned char>& on = active_[d];
   const std::size_t fs = face_stride(g, d);
 #pragma omp parallel for schedule(static)
@@ -221,7 +264,6 @@ std::vector<double> ParticleGrid::to_cells(const std::vector<double>& face_value
         const double w_hi = on[f_hi] ? (on[f] ? 0.5 : 1.0) : 0.0;
         cells[g.cell(i, j, k)] = w_lo * face_values[f] + w_hi * face_values[f_hi];
       }
-  return cells;
 }
 
 void ParticleGrid::add_to_faces(const std::vector<double>& cell_values, int d,

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "cfd/fluid_grid.hpp"
@@ -29,18 +30,26 @@ class ParticleGrid {
   // Adds value / n to the cell of each of the particle's n sample points (closed cells pass
   // it to the nearest open cell), so a particle deposits exactly `value`.
   void deposit(const Vec3& centre, double radius, double value, std::vector<double>& field) const;
-  // The receiving cells of the particle's sample_count() points, written to out.
-  void point_cells(const Vec3& centre, double radius, std::size_t* out) const;
+  // The receiving cells of the particle's sample_count() points, written to out (cell indices
+  // fit 32 bits: the constructor refuses a larger grid).
+  void point_cells(const Vec3& centre, double radius, std::uint32_t* out) const;
   // The mean over the particle's sample points of a (smoothed) cell field.
   double sample(const Vec3& centre, double radius, const std::vector<double>& field) const;
 
   // S: sweeps of conservative diffusion through the open faces; keeps the sum exactly up to
   // round-off and is symmetric, so it smooths extensive (volumes) and intensive fields alike.
-  void smooth(std::vector<double>& field) const;
+  // Closed cells keep their values.
+  void smooth(std::vector<double>& field) const {
+    std::vector<double>* one = &field;
+    smooth(&one, 1);
+  }
+  // S on `count` fields at once: the same sweeps, in one parallel region.
+  void smooth(std::vector<double>* const* fields, std::size_t count) const;
 
   // Staggered to cell: component d of a face field at the cell centres, with the weights of
   // docs/coupling.md section 2; and the transpose, cell values back to the faces (added).
   std::vector<double> to_cells(const std::vector<double>& face_values, int d) const;
+  void to_cells(const std::vector<double>& face_values, int d, std::vector<double>& cells) const;
   void add_to_faces(const std::vector<double>& cell_values, int d, std::vector<double>& out) const;
 
   int sweeps() const { return sweeps_; }
@@ -55,20 +64,29 @@ class ParticleGrid {
   const OpenGeometry& geometry_;
   const std::array<std::vector<unsigned char>, 3>& active_;
   std::vector<Vec3> unit_points_;
-  std::vector<std::size_t> receiver_;
+  // The points' distinct coordinates per axis, and each point's index into them: the fast
+  // path of point_cells() truncates each distinct coordinate once.
+  std::array<std::vector<double>, 3> axis_values_;
+  std::vector<std::array<std::uint8_t, 3>> axis_index_;
+  std::vector<std::uint32_t> receiver_;
   int sweeps_ = 0;
   double weight_ = 0.0;
 
   // The smoothing sweep's stencils (build_sweep_stencils).
   struct BoundaryStencil {
-    std::size_t cell;
-    std::array<std::size_t, 6> neighbour;  // -x, +x, -y, +y, -z, +z
+    std::uint32_t cell;
+    std::array<std::uint32_t, 6> neighbour;  // -x, +x, -y, +y, -z, +z
     std::array<double, 6> aperture;
   };
   void build_sweep_stencils();
-  std::vector<std::size_t> interior_;
+  // One sweep of the field `from` into the open cells of `to` (the caller's threads share it).
+  void sweep(const double* from, double* to) const;
+  std::vector<std::uint32_t> interior_;
   std::vector<BoundaryStencil> boundary_;
-  mutable std::vector<double> scratch_;  // the second buffer of smooth()
+  // The two buffers of smooth(): the sweeps go field -> A -> B -> A ... -> field, so the field
+  // is neither copied nor swapped and its closed cells are never written (the sweeps read open
+  // cells only).
+  mutable std::array<std::vector<double>, 2> scratch_;
 };
 
 }  // namespace millsim

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <numeric>
@@ -98,7 +99,7 @@ TEST(Deposition, FastPointLocationAgreesWithDirectLocation) {
   for (int n = 0; n < 2000; ++n) {
     const Vec3 x{position(random), position(random), position(random)};
     const double r = size(random);
-    std::size_t cells[29];
+    std::uint32_t cells[29];
     grid.point_cells(x, r, cells);
     for (int k = 0; k < 29; ++k)
       differences += cells[k] != grid.receiver(grid.cell_of(x + r * unit[k])) ? 1 : 0;
