@@ -148,17 +148,42 @@ void FluidCoupling::locate(const Particles& particles) {
       kernel_.point_cells(particles.position[p], particles.radius[p], &point_cells_[p * m]);
   }
   cells_kept_ = false;
-  // The points by cell (a counting sort, stable: particle-major within each cell).
+  // The points by cell (a counting sort, stable: particle-major within each cell). Each thread
+  // counts and places the points of one block of particles, the blocks in particle order, so
+  // a cell lists the lower block's particles first: the order of a serial sort.
   const std::size_t cells = flow_.grid().cell_count();
-  cell_points_.assign(cells + 1, 0);
-  for (std::uint32_t c : point_cells_) ++cell_points_[c + 1];
-  for (std::size_t c = 0; c < cells; ++c) cell_points_[c + 1] += cell_points_[c];
+  const int team = omp_get_max_threads();
+  const auto threads = static_cast<std::size_t>(team);
+  fill_.assign(threads * cells, 0);
+  cell_points_.resize(cells + 1);
   point_particle_.resize(point_cells_.size());
-  fill_.assign(cell_points_.begin(), cell_points_.end() - 1);
-  const std::uint32_t* point = point_cells_.data();
-  for (std::size_t p = 0; p < n; ++p)
-    for (std::size_t k = 0; k < m; ++k)
-      point_particle_[fill_[*point++]++] = static_cast<std::uint32_t>(p);
+#pragma omp parallel num_threads(team)
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num()),
+               used = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t first = n * t / used, last = n * (t + 1) / used;
+    std::uint32_t* mine = &fill_[t * cells];
+    for (std::size_t e = first * m; e < last * m; ++e) ++mine[point_cells_[e]];
+#pragma omp barrier
+#pragma omp single
+    {
+      // Each block's first slot in each cell, from the counts of the cells before and of the
+      // lower blocks in the same cell.
+      std::uint32_t running = 0;
+      for (std::size_t c = 0; c < cells; ++c) {
+        cell_points_[c] = running;
+        for (std::size_t b = 0; b < used; ++b) {
+          const std::uint32_t count = fill_[b * cells + c];
+          fill_[b * cells + c] = running;
+          running += count;
+        }
+      }
+      cell_points_[cells] = running;
+    }
+    for (std::size_t p = first; p < last; ++p)
+      for (std::size_t k = 0; k < m; ++k)
+        point_particle_[mine[point_cells_[p * m + k]]++] = static_cast<std::uint32_t>(p);
+  }
 }
 
 // D: each particle's K_p and K_p v_p in equal shares to the cells of its points, gathered per
@@ -191,10 +216,13 @@ void FluidCoupling::deposit_drag_located(const Particles& particles,
   }
 }
 
-// D^T: the mean of each field over each particle's points.
+// D^T: the mean of each field over each particle's points. The particles in blocks, each field
+// in turn over a block: the block's point cells stay in cache for the next field, and one
+// field at a time is read at random.
 template <std::size_t N>
 void FluidCoupling::sample_located(const std::array<const std::vector<double>*, N>& fields,
                                    const std::array<std::vector<double>*, N>& at_particles) const {
+  constexpr std::size_t block = 256;
   const std::size_t m = static_cast<std::size_t>(kernel_.sample_count());
   const std::size_t n = point_cells_.size() / m;
   std::array<const double*, N> from;
@@ -204,14 +232,17 @@ void FluidCoupling::sample_located(const std::array<const std::vector<double>*, 
     from[q] = fields[q]->data();
     to[q] = at_particles[q]->data();
   }
+  const std::size_t blocks = (n + block - 1) / block;
 #pragma omp parallel for schedule(static)
-  for (std::size_t p = 0; p < n; ++p) {
-    const std::uint32_t* cells = &point_cells_[p * m];
-    for (std::size_t q = 0; q < N; ++q) {
-      double sum = 0.0;
-      for (std::size_t k = 0; k < m; ++k) sum += from[q][cells[k]];
-      to[q][p] = sum / static_cast<double>(m);
-    }
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const std::size_t first = b * block, last = std::min(n, first + block);
+    for (std::size_t q = 0; q < N; ++q)
+      for (std::size_t p = first; p < last; ++p) {
+        const std::uint32_t* cells = &point_cells_[p * m];
+        double sum = 0.0;
+        for (std::size_t k = 0; k < m; ++k) sum += from[q][cells[k]];
+        to[q][p] = sum / static_cast<double>(m);
+      }
   }
 }
 
@@ -293,10 +324,12 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt) {
     for (std::size_t c = 0; c < cells; ++c)
       for (std::vector<double>& field : drag_cells_) field[c] /= h3;
     for (int d = 0; d < 3; ++d) {
-      beta_[d].resize(g.face_count(d));
-      beta_v_[d].resize(g.face_count(d));
-      std::fill(beta_[d].begin(), beta_[d].end(), 0.0);
-      std::fill(beta_v_[d].begin(), beta_v_[d].end(), 0.0);
+      const std::size_t faces = g.face_count(d);
+      beta_[d].resize(faces);
+      beta_v_[d].resize(faces);
+      double *beta = beta_[d].data(), *beta_v = beta_v_[d].data();
+#pragma omp parallel for schedule(static)
+      for (std::size_t f = 0; f < faces; ++f) beta[f] = beta_v[f] = 0.0;
     }
     for (int e = 0; e < 3; ++e) kernel_.add_to_faces(drag_cells_[0], e, beta_[e]);
     for (int d = 0; d < 3; ++d) kernel_.add_to_faces(drag_cells_[1 + d], d, beta_v_[d]);
@@ -389,13 +422,19 @@ void FluidCoupling::forces_on_particles(const Particles& particles) {
       const std::size_t stride = cell_stride(g, d);
       const auto nd = g.face_dims(d);
       std::vector<double>& gradient = gradient_[d];
-      gradient.assign(g.face_count(d), 0.0);
+      gradient.resize(g.face_count(d));
+      // 0 on the faces of the grid's outer layer and on the faces that carry no momentum.
 #pragma omp parallel for schedule(static)
-      for (int k = 1; k < nd[2] - 1; ++k)
-        for (int j = 1; j < nd[1] - 1; ++j)
-          for (int i = 1; i < nd[0] - 1; ++i) {
+      for (int k = 0; k < nd[2]; ++k)
+        for (int j = 0; j < nd[1]; ++j)
+          for (int i = 0; i < nd[0]; ++i) {
             const std::size_t f = g.face(d, i, j, k);
-            if (!active[d][f]) continue;
+            const bool inner =
+                i > 0 && i < nd[0] - 1 && j > 0 && j < nd[1] - 1 && k > 0 && k < nd[2] - 1;
+            if (!inner || !active[d][f]) {
+              gradient[f] = 0.0;
+              continue;
+            }
             const std::size_t hi = g.cell(i, j, k), lo = hi - stride;
             gradient[f] = (p[hi] - p[lo]) / g.h;
           }
