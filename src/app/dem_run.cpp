@@ -506,6 +506,7 @@ int run_case(const RunOptions& o) {
   // parallel loop of the fluid ran 16x slower on 2 threads than on 1).
   if (case_uses_hypre(c)) ensure_mpi_initialized();
   set_threads(o.threads);
+  keep_freed_heap_with_fluid(c);
   if (!model_has_particles(c.model)) {
     fs::create_directories(dir);
     return run_fluid_case(c, dir, o);
@@ -541,6 +542,7 @@ int resume_case(const std::string& out_dir, int threads, std::optional<double> s
   }
   if (case_uses_hypre(c)) ensure_mpi_initialized();
   set_threads(threads);
+  keep_freed_heap_with_fluid(c);
   if (!model_has_particles(c.model)) return resume_fluid_case(c, dir, stop_at, quiet);
   // The solver is rebuilt around an empty charge; the checkpoint fills in the state.
   auto state = std::make_unique<RunState>(c, dir, make_solver(c, Particles{}, std::move(liners)));

@@ -21,12 +21,10 @@ int main(int argc, char** argv) {
   // maps blocks above 128 kB apart, page-aligned: the twenty arrays the kick streams then
   // started at the same offset within a page, and the kick ran five times slower (4 kB
   // aliasing of its loads and stores); in the heap they lie end to end, staggered.
-  // Freed blocks stay in the heap: with the threshold set, glibc's trim threshold stays at its
-  // 128 kB and each free at the heap's top gave its pages back, to be faulted in again by the
-  // next step's work arrays (1,200-1,400 page faults per fluid step of the seed two-way case).
+  // (With the threshold set, glibc's trim threshold stays at 128 kB: the fluid models raise it,
+  // keep_freed_heap_with_fluid in app/run_support.hpp.)
   mallopt(M_ARENA_MAX, 1);
   mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);  // glibc's largest
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{
       "millsim: simulator of tumbling (ball) mills - the DEM charge, the VOF slurry and their "
       "coupling"};

@@ -3,6 +3,8 @@
 // entries, the mill's turning schedule.
 #pragma once
 
+#include <malloc.h>
+
 #include <cmath>
 #include <csignal>
 #include <cstdint>
@@ -119,6 +121,15 @@ inline void read_frames(std::istream& in, FrameList& frames) {
     in.read(name.data(), static_cast<std::streamsize>(len));
     frames.emplace_back(t, name);
   }
+}
+
+// With a fluid, freed blocks stay in the heap: glibc's trim threshold (128 kB while the mmap
+// threshold is set, app/main.cpp) gave the pages of each free at the heap's top back, to be
+// faulted in again by the next fluid step's work arrays (1,200-1,400 page faults per fluid step
+// of the seed two-way case). The pure DEM keeps it: the held blocks raised its one-thread peak
+// on the seed case from 0.49 to 0.51 kB per ball, above the 0.5 of issue 12.
+inline void keep_freed_heap_with_fluid(const Case& c) {
+  if (model_has_fluid(c.model)) mallopt(M_TRIM_THRESHOLD, 1 << 30);
 }
 
 // PNG figures of a finished run by tools/plot_run.py (Debian's /usr/bin/python3); a missing
