@@ -14,8 +14,13 @@ depend on, and its tolerance comes from their spread:
   1, which is not among them. A faster kernel that sums in another order gives another
   trajectory of the charge, so these references compare physics, not bits.
 
-tolerance = max(TOLERANCE_SIGMAS x sample standard deviation, floor), the floor being the
-resolution of the figure. The figures: torque (the drive's, and the fluid's share in the
+tolerance = max(TOLERANCE_SIGMAS x sample standard deviation, floor) for the grid spread; for
+the seeds, as tools/dem_regression_references.py: max(t s sqrt(1 + 1/n), floor), the half-width
+of the prediction interval of one more run, with Student's t at a two-sided level of
+FAMILY_ALPHA over the configuration's figures (an unchanged solver fails a configuration with a
+probability below 1 %). The floor is the resolution of the figure. (4 s from six seeds let
+the unchanged solver fail: the one-way surface at x = 0 moved 5.5 of those s with a mere change
+of the charge's summation order.) The figures: torque (the drive's, and the fluid's share in the
 coupled models), the slurry's centre of mass, the averaged free surface's height at
 SURFACE_X, and in the two-way model the charge's shoulder and toe angles and loading.
 
@@ -27,6 +32,7 @@ how many tolerances each figure moves, and writes nothing.
 """
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -34,11 +40,14 @@ import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from dem_regression_references import FAMILY_ALPHA, student_t_quantile  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 # Cell sizes of the grid spread, relative to the test's h0 (pure VOF).
 GRID_DELTAS = [-0.12, -0.09, -0.06, -0.03, 0.03, 0.06, 0.09, 0.12]
-SEEDS = [2, 3, 4, 5, 6, 7]
+SEEDS = list(range(2, 14))  # 12 seeds: 6 underestimated the spread (commit message)
 TEST_SEED = 1
 TOLERANCE_SIGMAS = 4.0
 # Heights of the averaged free surface (alpha = 0.5 on the transverse map) at these x (m).
@@ -168,18 +177,24 @@ def main():
         "Written by tools/fluid_regression_references.py: mean and sample standard deviation "
         f"over cell sizes h0 (1 + delta), delta in {GRID_DELTAS} (pure VOF), or over insertion "
         f"seeds {SEEDS} (coupled), one thread each; tolerance = max({TOLERANCE_SIGMAS} sigma, "
-        "floor). tests/regression/test_fluid_references.cpp runs h0, or seed "
+        "floor) for the grids, max(t sigma sqrt(1 + 1/n), floor) for the seeds, t Student's at "
+        f"a two-sided level of {FAMILY_ALPHA} / (figures of the configuration). "
+        "tests/regression/test_fluid_references.cpp runs h0, or seed "
         f"{TEST_SEED}.")
     for n in names:
         runs = by_name[n]
         case, overrides, kind, h0 = CONFIGS[n]
         figures = {}
-        for key in [k for k in runs[0] if not k.startswith("_")]:
+        keys = [k for k in runs[0] if not k.startswith("_")]
+        count = len(runs)
+        t = student_t_quantile(1 - FAMILY_ALPHA / len(keys) / 2, count - 1)
+        for key in keys:
             vals = [r[key] for r in runs]
             sd = statistics.stdev(vals)
+            spread = (TOLERANCE_SIGMAS * sd if kind == "grid"
+                      else t * sd * math.sqrt(1 + 1 / count))
             figures[key] = {"mean": statistics.mean(vals), "sigma": sd,
-                            "tolerance": max(TOLERANCE_SIGMAS * sd, FLOORS.get(key, 0.0)),
-                            "runs": vals}
+                            "tolerance": max(spread, FLOORS.get(key, 0.0)), "runs": vals}
         entry = {"case": case, "overrides": overrides + COMMON, "spread": kind,
                  "wall_s_per_run": statistics.median(r["_wall_s"] for r in runs),
                  "figures": figures}
@@ -189,6 +204,7 @@ def main():
         else:
             entry["seed"] = TEST_SEED
             entry["spread_seeds"] = SEEDS
+            entry["t_factor"] = t
         out[n] = entry
         print(f"{n}: {len(runs)} runs, median wall {entry['wall_s_per_run']:.1f} s")
         for key, e in figures.items():

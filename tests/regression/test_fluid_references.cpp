@@ -3,20 +3,28 @@
 // tools/fluid_regression_references.py (which says how each was made).
 //
 // Tolerance, per figure, from the spread of runs that differ only in what the physics does not
-// depend on: 4 sample standard deviations (or the figure's resolution, if larger) over
-// - for pure VOF, cell sizes of 0.88 to 1.12 times the one run here in steps of 0.03 (the grid
-//   spread: the mill's cut cells and the interface fall differently on each grid, which moves
-//   the drive torque by about 7 % (one sigma) on this coarse slice; a scheme of the same order
-//   may move a figure by about that much);
-// - for the coupled models, insertion seeds 2-7 (the run-to-run spread; seed 1 is run here).
+// depend on (or the figure's resolution, if larger):
+// - for pure VOF, 4 sample standard deviations over cell sizes of 0.88 to 1.12 times the one
+//   run here in steps of 0.03 (the grid spread: the mill's cut cells and the interface fall
+//   differently on each grid, which moves the drive torque by about 7 % (one sigma) on this
+//   coarse slice; a scheme of the same order may move a figure by about that much);
+// - for the coupled models, insertion seeds 2-13 (the run-to-run spread; seed 1 is run here):
+//   the half-width of the prediction interval of one more run, t s sqrt(1 + 1/12), Student's t
+//   at a two-sided 1 % over the configuration's figures (as tests/regression/
+//   test_dem_references.cpp). The first version took 4 s of seeds 2-7: the unchanged solver
+//   then failed, the one-way surface at x = 0 of seed 1 lying 5.5 s off after a change of
+//   the charge's summation order only (the same code on 1 thread instead of 2 lay 4.8 s off).
 // The figures: the drive torque (and the fluid's share of it when coupled), the slurry's centre
 // of mass, the averaged free surface's height at five x, the two-way charge's shoulder, toe and
 // loading. A reference changes only with a reason in the commit message.
 //
-// Each fails on a deliberate physics change (tools/fluid_regression_references.py --set, in the
-// commit that added them): mill.speed 4.852 -> 3.5 rad/s moves both VOF torques by -1.5
-// tolerances; coupling.drag = di_felice moves the one-way free surface at x = 0 by +2.5; a
-// slurry density of 1400 instead of 1280 kg/m3 moves the two-way torque by -2.5. (The laminar
+// Each fails on a deliberate physics change (tools/fluid_regression_references.py --set):
+// mill.speed 4.852 -> 3.5 rad/s moves both VOF torques by -1.5 tolerances; in the one-way
+// model mill.speed 4.0 moves the slurry's centre of mass by -5.5 in x, and a slurry fill of
+// 0.17 instead of 0.15 by -3.1 in x and the surface at x = 0 by +1.6; a slurry density of 1400
+// instead of 1280 kg/m3 moves the two-way torque by -1.1. Not caught with the tolerances of
+// twelve seeds: coupling.drag = di_felice (the one-way surface at x = 0 moves by +0.65, 2.3 mm
+// on seed 1, within the run-to-run spread of this 0.2 s window). (The laminar
 // torque of this grid does not see the slurry viscosity: doubling it changes the torque by
 // 0.1 %, since the 1 mm Stokes layer is far below the 7.5 mm cells.)
 #include <gtest/gtest.h>
