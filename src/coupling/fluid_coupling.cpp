@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <stdexcept>
 
+#include "core/bucket_places.hpp"
+
 namespace millsim {
 
 namespace {
@@ -167,20 +169,7 @@ void FluidCoupling::locate(const Particles& particles, const FrameMotion& frame)
     for (std::size_t e = first * m; e < last * m; ++e) ++mine[point_cells_[e]];
 #pragma omp barrier
 #pragma omp single
-    {
-      // Each block's first slot in each cell, from the counts of the cells before and of the
-      // lower blocks in the same cell.
-      std::uint32_t running = 0;
-      for (std::size_t c = 0; c < cells; ++c) {
-        cell_points_[c] = running;
-        for (std::size_t b = 0; b < used; ++b) {
-          const std::uint32_t count = fill_[b * cells + c];
-          fill_[b * cells + c] = running;
-          running += count;
-        }
-      }
-      cell_points_[cells] = running;
-    }
+    places_from_thread_counts(fill_.data(), cells, used, cell_points_.data());
     for (std::size_t p = first; p < last; ++p)
       for (std::size_t k = 0; k < m; ++k)
         point_particle_[mine[point_cells_[p * m + k]]++] = static_cast<std::uint32_t>(p);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/bucket_places.hpp"
 #include "hwy/highway.h"
 
 namespace millsim {
@@ -246,8 +247,8 @@ void build_list(NeighbourList& nl, const Particles& p, CellGrid& grid, bool forw
   if (built_id.size() + 1 == offset.size()) {
     const SlotOfId slot_of(p);
     const std::size_t old_entries = partner.size();
-    // Per thread: the count, and then the next place, of its pairs in each bucket.
-    std::vector<std::vector<std::uint32_t>> place(threads);
+    // Per thread (n buckets each): the count, and then the next place, of its pairs.
+    std::vector<std::uint32_t> place(static_cast<std::size_t>(threads) * n);
     // Both passes find the two slots again (an array of owners would be 4 bytes per entry
     // more at the build's peak of memory).
     const auto slots_of = [&](std::size_t k, std::uint32_t& a, std::uint32_t& b) {
@@ -260,26 +261,16 @@ void build_list(NeighbourList& nl, const Particles& p, CellGrid& grid, bool forw
       const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
       const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
       const std::size_t k_begin = old_entries * t / team, k_end = old_entries * (t + 1) / team;
-      std::vector<std::uint32_t>& mine = place[t];
-      mine.assign(n, 0);
+      std::uint32_t* const mine = place.data() + t * n;
+      std::fill(mine, mine + n, 0u);
       std::uint32_t a, b;
       for (std::size_t k = k_begin; k < k_end; ++k)
         if (touching[k] && slots_of(k, a, b)) ++mine[std::min(a, b)];
 #pragma omp barrier
 #pragma omp single
       {
-        // Bucket i starts after all the pairs of the buckets before it; thread t's pairs in
-        // it after those of the threads before t.
-        std::uint32_t at = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-          kept_start[i] = at;
-          for (std::size_t u = 0; u < team; ++u) {
-            const std::uint32_t count = place[u][i];
-            place[u][i] = at;
-            at += count;
-          }
-        }
-        kept_start[n] = at;
+        places_from_thread_counts(place.data(), n, team, kept_start.data());
+        const std::uint32_t at = kept_start[n];
         kept_other.resize(at);
         kept.x.resize(at);
         kept.y.resize(at);

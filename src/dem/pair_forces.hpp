@@ -54,7 +54,6 @@ class PairStage {
  private:
   std::vector<std::uint32_t> block_;  // thread t owns rows [block_[t], block_[t + 1])
   std::vector<std::vector<Deferred>> deferred_;
-  std::vector<std::uint64_t> cost_;   // the rows' cost, summed up to each row (partition)
   std::vector<PairOutcome> outcome_;  // each thread's worst overlap of the last run
 };
 

@@ -29,6 +29,22 @@ std::string quick_args(const std::string& model, double settle = 0.05, double en
          "--set fluid.cell_size=0.01 --set output.plots=false" + times.str();
 }
 
+// Runs `args` into `stopped` up to `stop_at`, resumes it on 2 threads, and expects the end of
+// `uninterrupted`: equal digests of the charge and the fluid, and equal torque.
+void expect_resume_bit_identical(const std::string& args, const fs::path& stopped,
+                                 const std::string& stop_at, const nlohmann::json& uninterrupted) {
+  const Result a = run("run " + args + " --out " + stopped.string() + " --stop-at " + stop_at);
+  ASSERT_EQ(a.code, 0) << a.output;
+  EXPECT_EQ(summary(stopped)["status"], "interrupted");
+  const Result b = run("resume " + stopped.string() + " --quiet --threads 2");
+  ASSERT_EQ(b.code, 0) << b.output;
+  const auto sr = summary(stopped);
+  EXPECT_EQ(sr["status"], "complete");
+  EXPECT_EQ(sr["state_digest"], uninterrupted["state_digest"]);
+  EXPECT_EQ(sr["fluid_state_digest"], uninterrupted["fluid_state_digest"]);
+  EXPECT_EQ(sr["torque_Nm"], uninterrupted["torque_Nm"]);
+}
+
 // Reference: README.md, "One-way: the balls move the fluid, the fluid does not act on the balls
 // (the charge is bit-identical to model = dem)"; compared by the digest of every position,
 // velocity and spin.
@@ -121,16 +137,7 @@ TEST(CliCoupled, TwoWayWritesEveryOutputAndResumesBitIdentical) {
   EXPECT_GT(with_slurry, 20);
 
   // Stop between coupling intervals (0.3 s is rounded up to the next one), resume, compare.
-  const Result a = run("run " + args + " --out " + stopped.string() + " --stop-at 0.3");
-  ASSERT_EQ(a.code, 0) << a.output;
-  EXPECT_EQ(summary(stopped)["status"], "interrupted");
-  const Result b = run("resume " + stopped.string() + " --quiet --threads 2");
-  ASSERT_EQ(b.code, 0) << b.output;
-  const auto sr = summary(stopped);
-  EXPECT_EQ(sr["status"], "complete");
-  EXPECT_EQ(sr["state_digest"], sm["state_digest"]);
-  EXPECT_EQ(sr["fluid_state_digest"], sm["fluid_state_digest"]);
-  EXPECT_EQ(sr["torque_Nm"], sm["torque_Nm"]);
+  expect_resume_bit_identical(args, stopped, "0.3", sm);
 }
 
 TEST(CliCoupled, BadCouplingInputIsRefusedInOneLine) {
@@ -194,16 +201,7 @@ TEST(CliCoupled, TwoWayLifterMillConservesAndResumesBitIdentical) {
   EXPECT_EQ(sm["lifters"], 8);
   EXPECT_TRUE(fs::exists(d / "vtk/fluid_000000.vts"));
   // Stop between coupling intervals after the mill's start, resume, compare.
-  const Result a = run("run " + args + " --out " + stopped.string() + " --stop-at 0.12");
-  ASSERT_EQ(a.code, 0) << a.output;
-  EXPECT_EQ(summary(stopped)["status"], "interrupted");
-  const Result b = run("resume " + stopped.string() + " --quiet --threads 2");
-  ASSERT_EQ(b.code, 0) << b.output;
-  const auto sr = summary(stopped);
-  EXPECT_EQ(sr["status"], "complete");
-  EXPECT_EQ(sr["state_digest"], sm["state_digest"]);
-  EXPECT_EQ(sr["fluid_state_digest"], sm["fluid_state_digest"]);
-  EXPECT_EQ(sr["torque_Nm"], sm["torque_Nm"]);
+  expect_resume_bit_identical(args, stopped, "0.12", sm);
 }
 
 // In the mill frame the mill starts at the first fluid step from time.settle (docs/coupling.md

@@ -17,15 +17,6 @@
 namespace millsim::verification {
 namespace {
 
-double charge_angular_momentum_z(const Particles& p) {
-  double l = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    l += p.mass[i] * (p.position[i].x * p.velocity[i].y - p.position[i].y * p.velocity[i].x);
-    l += p.angular_velocity[i].z / p.inverse_inertia[i];
-  }
-  return l;
-}
-
 // What the test measures over the window, step by step (the driver's own bookkeeping: the
 // charge's wall torque every DEM step, the fluid's balance every fluid step, as
 // app/coupled_run.cpp does it).

@@ -24,15 +24,6 @@
 namespace millsim::verification {
 namespace {
 
-double angular_momentum_z(const Particles& p) {
-  double l = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    l += p.mass[i] * (p.position[i].x * p.velocity[i].y - p.position[i].y * p.velocity[i].x);
-    l += p.angular_velocity[i].z / p.inverse_inertia[i];
-  }
-  return l;
-}
-
 TEST(DemPower, DriveTorqueBalancesTheChargeWeightMoment) {
   ThreadCount one(1);
   MillSpec mill;
@@ -55,7 +46,7 @@ TEST(DemPower, DriveTorqueBalancesTheChargeWeightMoment) {
 
   double total_mass = 0.0;
   for (double m : solver.particles().mass) total_mass += m;
-  const double t0 = solver.time(), l0 = angular_momentum_z(solver.particles());
+  const double t0 = solver.time(), l0 = charge_angular_momentum_z(solver.particles());
   double torque_sum = 0.0, arm_sum = 0.0, shell_sum = 0.0, ends_sum = 0.0;
   std::size_t steps = 0;
   while (solver.time() < 1.6) {
@@ -73,7 +64,7 @@ TEST(DemPower, DriveTorqueBalancesTheChargeWeightMoment) {
   const double window = solver.time() - t0;
   const double drive = torque_sum / steps;
   const double weight_moment = total_mass * g0 * arm_sum / steps;
-  const double storage = (angular_momentum_z(solver.particles()) - l0) / window;
+  const double storage = (charge_angular_momentum_z(solver.particles()) - l0) / window;
   std::printf(
       "[power] drive torque %.6g N m (shell %.3g, end plates %.3g), M g x_com %.6g N m, dL/dt "
       "%.3g N m, relative difference %.2e\n",

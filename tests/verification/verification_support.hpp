@@ -90,6 +90,17 @@ inline double sphere_mass(double radius, double density) {
   return density * 4.0 / 3.0 * pi * radius * radius * radius;
 }
 
+// The charge's angular momentum about the mill axis z: the balls' orbital m (x v_y - y v_x)
+// plus their spins I w_z.
+inline double charge_angular_momentum_z(const Particles& p) {
+  double l = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    l += p.mass[i] * (p.position[i].x * p.velocity[i].y - p.position[i].y * p.velocity[i].x);
+    l += p.angular_velocity[i].z / p.inverse_inertia[i];
+  }
+  return l;
+}
+
 // Velocity of the contact point of a sphere touching a fixed plane with unit normal n
 // (pointing into the sphere's side): v + omega x (-r n).
 inline Vec3 contact_point_velocity(const Vec3& v, const Vec3& omega, double r, const Vec3& n) {
