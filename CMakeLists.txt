@@ -100,6 +100,9 @@ target_compile_options(millsim_cfd PRIVATE ${MILLSIM_ARCH_FLAGS} -ffp-contract=o
 file(GLOB millsim_coupling_sources CONFIGURE_DEPENDS src/coupling/*.cpp)
 add_library(millsim_coupling ${millsim_coupling_sources})
 target_link_libraries(millsim_coupling PUBLIC millsim_dem millsim_cfd)
+# For the host's instruction set, without contracted products (the same roundings, the same bits
+# as the baseline build), as the fluid.
+target_compile_options(millsim_coupling PRIVATE ${MILLSIM_ARCH_FLAGS} -ffp-contract=off)
 
 add_library(millsim_analysis src/analysis/charge_statistics.cpp src/analysis/fluid_statistics.cpp)
 target_link_libraries(millsim_analysis PUBLIC millsim_dem millsim_cfd)

@@ -46,6 +46,10 @@ FluidCoupling::FluidCoupling(FlowSolver& flow, const CouplingSettings& settings,
 // nominal particle's volume), each thread into its own array: integer sums do not depend on
 // the order of the additions, so the result is the same bit for bit for any thread count.
 // (Atomic adds to one array cost 3.2 ms per deposit of the quick case's 8,307 balls.)
+// A particle whose points fall in the same cells as at its last deposit (its point key is
+// the same) adds its share to its pending units instead; they reach the cells when the key
+// changes, at the interval's last deposit (which keeps the cells) or in take_mean_deposit().
+// The sums are the same integers.
 void FluidCoupling::deposit(const Particles& particles, const FrameMotion& frame, bool keep_cells) {
   ScopedStage timer(timers_, stage_deposit_);
   const std::size_t n = particles.size();
@@ -58,23 +62,76 @@ void FluidCoupling::deposit(const Particles& particles, const FrameMotion& frame
   // would move the buffers other threads are writing).
   const auto threads = static_cast<std::size_t>(omp_get_max_threads());
   if (volume_units_.size() < threads) volume_units_.resize(threads);
+  const bool resized = pending_key_.size() != n;
 #pragma omp parallel
   {
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     std::vector<std::int64_t>& mine = volume_units_[t];
     if (mine.size() != cells_total) mine.assign(cells_total, 0);
+    if (resized) {
+      // The slots changed (particles came or went): what they held goes to the cells first.
+      flush_pending(mine);
+#pragma omp single
+      {
+        pending_key_.assign(n, ParticleGrid::no_key);
+        pending_units_.assign(n, 0);
+      }
+    }
+    std::uint64_t* keys = pending_key_.data();
+    std::int64_t* units = pending_units_.data();
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < n; ++p) {
+      const Vec3 centre = frame_position(frame, particles.position[p]);
+      const double radius = particles.radius[p];
+      const auto share = static_cast<std::int64_t>(std::llround(sphere_volume(radius) * per_point));
+      const std::uint64_t key =
+          keys[p] != ParticleGrid::no_key && kernel_.key_holds(keys[p], centre, radius)
+              ? keys[p]
+              : kernel_.point_key(centre, radius);
       std::uint32_t own[29];
+      if (key != keys[p] || key == ParticleGrid::no_key) {
+        if (keys[p] != ParticleGrid::no_key) {
+          kernel_.key_cells(keys[p], own);
+          for (int k = 0; k < m; ++k) mine[own[k]] += units[p];
+        }
+        keys[p] = key;
+        units[p] = 0;
+      }
+      if (key != ParticleGrid::no_key) {
+        units[p] += share;
+        if (kept == nullptr) continue;
+      }
+      // Here the cells are needed: a particle off the fast path, or the interval's last
+      // deposit, which keeps the cells and adds what is pending.
       std::uint32_t* cells = kept ? kept + p * static_cast<std::size_t>(m) : own;
-      kernel_.point_cells(frame_position(frame, particles.position[p]), particles.radius[p], cells);
-      const auto share =
-          static_cast<std::int64_t>(std::llround(sphere_volume(particles.radius[p]) * per_point));
-      for (int k = 0; k < m; ++k) mine[cells[k]] += share;
+      if (key != ParticleGrid::no_key) {
+        kernel_.key_cells(key, cells);
+        const std::int64_t held = units[p];
+        for (int k = 0; k < m; ++k) mine[cells[k]] += held;
+        keys[p] = ParticleGrid::no_key;
+        units[p] = 0;
+      } else {
+        kernel_.point_cells(centre, radius, cells);
+        for (int k = 0; k < m; ++k) mine[cells[k]] += share;
+      }
     }
   }
   ++samples_;
   cells_kept_ = keep_cells;
+}
+
+void FluidCoupling::flush_pending(std::vector<std::int64_t>& units) {
+  const auto n = static_cast<std::ptrdiff_t>(pending_key_.size());
+  std::uint32_t cells[29];
+  const int m = kernel_.sample_count();
+#pragma omp for schedule(static)
+  for (std::ptrdiff_t p = 0; p < n; ++p) {
+    if (pending_key_[p] == ParticleGrid::no_key) continue;
+    kernel_.key_cells(pending_key_[p], cells);
+    for (int k = 0; k < m; ++k) units[cells[k]] += pending_units_[p];
+    pending_key_[p] = ParticleGrid::no_key;
+    pending_units_[p] = 0;
+  }
 }
 
 std::vector<double>& FluidCoupling::take_mean_deposit() {
@@ -83,16 +140,23 @@ std::vector<double>& FluidCoupling::take_mean_deposit() {
   std::vector<double>& mean = mean_deposit_;
   mean.resize(static_cast<std::size_t>(cells));
   const double scale = volume_unit_ / samples_;
-  // Integer sums: the same for any order of the threads' buffers.
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t c = 0; c < cells; ++c) {
-    std::int64_t total = 0;
-    for (std::vector<std::int64_t>& units : volume_units_) {
-      if (units.size() != mean.size()) continue;
-      total += units[c];
-      units[c] = 0;
+  const auto threads = static_cast<std::size_t>(omp_get_max_threads());
+  if (volume_units_.size() < threads) volume_units_.resize(threads);
+  for (std::vector<std::int64_t>& units : volume_units_)
+    if (units.size() != mean.size()) units.assign(mean.size(), 0);
+#pragma omp parallel
+  {
+    flush_pending(volume_units_[static_cast<std::size_t>(omp_get_thread_num())]);
+    // Integer sums: the same for any order of the threads' buffers.
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t c = 0; c < cells; ++c) {
+      std::int64_t total = 0;
+      for (std::vector<std::int64_t>& units : volume_units_) {
+        total += units[c];
+        units[c] = 0;
+      }
+      mean[c] = static_cast<double>(total) * scale;
     }
-    mean[c] = static_cast<double>(total) * scale;
   }
   samples_ = 0;
   return mean;
@@ -133,6 +197,8 @@ void FluidCoupling::keep_solid_fraction(const std::vector<double>& eps) {
 
 void FluidCoupling::start(const Particles& particles, const FrameMotion& frame) {
   for (std::vector<std::int64_t>& units : volume_units_) std::fill(units.begin(), units.end(), 0);
+  std::fill(pending_key_.begin(), pending_key_.end(), ParticleGrid::no_key);
+  std::fill(pending_units_.begin(), pending_units_.end(), 0);
   samples_ = 0;
   deposit(particles, frame);
   std::vector<double> eps;

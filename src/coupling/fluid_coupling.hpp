@@ -115,6 +115,13 @@ class FluidCoupling {
 
   // The interval's deposits, in volume_unit_, one array per thread.
   std::vector<std::vector<std::int64_t>> volume_units_;
+  // Deposits not yet added to volume_units_: per particle slot, the point cells' key of its
+  // last deposits (ParticleGrid::point_key, no_key when none) and the units they hold for each
+  // of those cells (a particle moves far less than a cell between deposits).
+  std::vector<std::uint64_t> pending_key_;
+  std::vector<std::int64_t> pending_units_;
+  // Adds the pending deposits to the calling thread's array and clears them.
+  void flush_pending(std::vector<std::int64_t>& units);
   double volume_unit_ = 0.0;            // m^3
   std::vector<double> solid_fraction_;  // 1 - eps of the last step, for the VTK frames
   std::vector<Vec3> frame_velocity_;    // v_rel of each particle at the last exchange_to_fluid

@@ -41,6 +41,20 @@ ParticleGrid::ParticleGrid(const FluidGrid& grid, const OpenGeometry& geometry,
       if (i == values.size()) values.push_back(v);
       axis_index_[k][a] = static_cast<std::uint8_t>(i);
     }
+  for (int a = 0; a < 3; ++a) {
+    const std::vector<double>& values = axis_values_[a];
+    // point_key packs two counts of at most this many coordinates in 4 bits each.
+    if (values.size() > 15) throw std::logic_error("sample points: over 15 coordinates per axis");
+    axis_rank_[a].resize(values.size());
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      std::size_t below = 0;
+      for (std::size_t j = 0; j < values.size(); ++j)
+        below += values[j] < values[i] || (values[j] == values[i] && j < i);
+      axis_rank_[a][i] = static_cast<std::uint8_t>(below);
+    }
+    axis_sorted_[a].resize(values.size());
+    for (std::size_t i = 0; i < values.size(); ++i) axis_sorted_[a][axis_rank_[a][i]] = values[i];
+  }
   if (!(options.kernel_width >= 0.0) || !std::isfinite(options.kernel_width))
     throw std::invalid_argument("kernel width: a finite number >= 0 expected");
   // m sweeps of weight lambda spread a point over variance 2 m lambda h^2 per axis.
@@ -136,11 +150,23 @@ void ParticleGrid::deposit(const Vec3& centre, double radius, double value,
 }
 
 void ParticleGrid::point_cells(const Vec3& centre, double radius, std::uint32_t* out) const {
+  const std::uint64_t key = point_key(centre, radius);
+  if (key != no_key) {
+    key_cells(key, out);
+    return;
+  }
+  for (const Vec3& u : unit_points_) *out++ = receiver_[cell_of(centre + radius * u)];
+}
+
+// The common case: every point lies within one cell of the centre's cell (the outer shell is
+// at 0.90853 R and R < h), away from the grid's edge. Then each point's cell follows from the
+// centre's by a truncation per axis of fraction + (R / h) u + 1, which gives 0, 1 or 2. That
+// sum rises with the coordinate u (each rounding is monotone), so along an axis the points one
+// cell below are those of the n0 lowest distinct coordinates, those one cell above the n2
+// highest: the key is the centre's cell (32 bits) and n0, n2 per axis (4 bits each).
+std::uint64_t ParticleGrid::point_key(const Vec3& centre, double radius) const {
   const FluidGrid& g = grid_;
   const double inverse_h = 1.0 / g.h;
-  // The common case: every point lies within one cell of the centre's cell (the outer shell
-  // is at 0.90853 R and R < h), away from the grid's edge. Then each point's cell follows
-  // from the centre's by a truncation per axis.
   const std::array<int, 3> dims = g.cell_dims();
   std::array<int, 3> base{};
   std::array<double, 3> fraction{};
@@ -152,20 +178,66 @@ void ParticleGrid::point_cells(const Vec3& centre, double radius, std::uint32_t*
     base[a] = static_cast<int>(b);
     fraction[a] = t - b;
   }
-  if (!near) {
-    for (const Vec3& u : unit_points_) *out++ = receiver_[cell_of(centre + radius * u)];
-    return;
-  }
-  const std::ptrdiff_t first = static_cast<std::ptrdiff_t>(g.cell(base[0], base[1], base[2]));
-  const std::array<std::ptrdiff_t, 3> stride{1, g.nx, static_cast<std::ptrdiff_t>(g.nx) * g.ny};
+  if (!near) return no_key;
+  std::uint64_t key = static_cast<std::uint64_t>(g.cell(base[0], base[1], base[2])) << 32;
   const double scale = radius * inverse_h;
-  // Index offset along each axis for each distinct coordinate: fraction + offset lies in
-  // (-1, 2), shifted by 1 it truncates to 0, 1 or 2.
-  std::array<std::array<std::ptrdiff_t, sample_point_count>, 3> offset;
   for (int a = 0; a < 3; ++a) {
     const std::vector<double>& values = axis_values_[a];
-    for (std::size_t i = 0; i < values.size(); ++i)
-      offset[a][i] = (static_cast<int>(fraction[a] + scale * values[i] + 1.0) - 1) * stride[a];
+    unsigned low = 0, high = 0;
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      const int shifted = static_cast<int>(fraction[a] + scale * values[i] + 1.0);
+      low += shifted == 0;
+      high += shifted == 2;
+    }
+    key |= static_cast<std::uint64_t>(low | high << 4) << (8 * a);
+  }
+  return key;
+}
+
+bool ParticleGrid::key_holds(std::uint64_t key, const Vec3& centre, double radius) const {
+  const FluidGrid& g = grid_;
+  if (!(radius < g.h)) return false;
+  const double inverse_h = 1.0 / g.h;
+  std::array<int, 3> base{};
+  std::array<double, 3> fraction{};
+  for (int a = 0; a < 3; ++a) {
+    const double t = (centre[a] - g.origin[a]) * inverse_h;
+    const double b = std::floor(t);
+    base[a] = static_cast<int>(b);
+    fraction[a] = t - b;
+  }
+  // The same cell as the key's, so away from the edge as when the key was made.
+  if (static_cast<std::uint64_t>(g.cell(base[0], base[1], base[2])) != key >> 32) return false;
+  const double scale = radius * inverse_h;
+  for (int a = 0; a < 3; ++a) {
+    const std::vector<double>& sorted = axis_sorted_[a];
+    const auto count = static_cast<unsigned>(sorted.size());
+    const unsigned counts = static_cast<unsigned>(key >> (8 * a)) & 0xffu;
+    const unsigned low = counts & 0xfu, above = count - (counts >> 4);
+    // The truncation of point_key, by rank; it does not fall as the rank rises.
+    auto shifted = [&](unsigned r) {
+      return static_cast<int>(fraction[a] + scale * sorted[r] + 1.0);
+    };
+    if (low > 0 && shifted(low - 1) != 0) return false;
+    if (low < count && shifted(low) == 0) return false;
+    if (above < count && shifted(above) != 2) return false;
+    if (above > 0 && shifted(above - 1) == 2) return false;
+  }
+  return true;
+}
+
+void ParticleGrid::key_cells(std::uint64_t key, std::uint32_t* out) const {
+  const FluidGrid& g = grid_;
+  const auto first = static_cast<std::ptrdiff_t>(key >> 32);
+  const std::array<std::ptrdiff_t, 3> stride{1, g.nx, static_cast<std::ptrdiff_t>(g.nx) * g.ny};
+  std::array<std::array<std::ptrdiff_t, sample_point_count>, 3> offset;
+  for (int a = 0; a < 3; ++a) {
+    const unsigned counts = static_cast<unsigned>(key >> (8 * a)) & 0xffu;
+    const unsigned low = counts & 0xfu, high = counts >> 4;
+    const std::vector<std::uint8_t>& rank = axis_rank_[a];
+    const unsigned above = static_cast<unsigned>(rank.size()) - high;
+    for (std::size_t i = 0; i < rank.size(); ++i)
+      offset[a][i] = rank[i] < low ? -stride[a] : rank[i] >= above ? stride[a] : 0;
   }
   const std::uint32_t* receiver = receiver_.data();
   for (const std::array<std::uint8_t, 3>& i : axis_index_)

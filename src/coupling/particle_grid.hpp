@@ -33,6 +33,15 @@ class ParticleGrid {
   // The receiving cells of the particle's sample_count() points, written to out (cell indices
   // fit 32 bits: the constructor refuses a larger grid).
   void point_cells(const Vec3& centre, double radius, std::uint32_t* out) const;
+  // The same cells as one number, where every point lies within one cell of the centre's cell
+  // away from the grid's edge (the common case): equal keys give equal cells. no_key elsewhere.
+  static constexpr std::uint64_t no_key = ~std::uint64_t{0};
+  std::uint64_t point_key(const Vec3& centre, double radius) const;
+  // The cells of a key that is not no_key.
+  void key_cells(std::uint64_t key, std::uint32_t* out) const;
+  // Whether point_key(centre, radius) == key, for a key that is not no_key: the centre's cell
+  // and, per axis, the two coordinates on each side of the key's counts.
+  bool key_holds(std::uint64_t key, const Vec3& centre, double radius) const;
   // The mean over the particle's sample points of a (smoothed) cell field.
   double sample(const Vec3& centre, double radius, const std::vector<double>& field) const;
 
@@ -65,8 +74,11 @@ class ParticleGrid {
   const std::array<std::vector<unsigned char>, 3>& active_;
   std::vector<Vec3> unit_points_;
   // The points' distinct coordinates per axis, and each point's index into them: the fast
-  // path of point_cells() truncates each distinct coordinate once.
+  // path of point_cells() truncates each distinct coordinate once. axis_rank_: each distinct
+  // coordinate's place in ascending order (point_key).
   std::array<std::vector<double>, 3> axis_values_;
+  std::array<std::vector<std::uint8_t>, 3> axis_rank_;
+  std::array<std::vector<double>, 3> axis_sorted_;  // the distinct coordinates by rank
   std::vector<std::array<std::uint8_t, 3>> axis_index_;
   std::vector<std::uint32_t> receiver_;
   int sweeps_ = 0;

@@ -107,6 +107,93 @@ TEST(Deposition, FastPointLocationAgreesWithDirectLocation) {
   EXPECT_EQ(differences, 0);
 }
 
+// A point key (the fast path's cells as one number) names exactly the cells of the points, and
+// key_holds follows a particle's small moves: it says "same key" exactly when a fresh key is
+// the same. Reference: direct location of each point (cell_of); exact.
+TEST(Deposition, PointKeysGiveThePointCellsAndFollowSmallMoves) {
+  ensure_mpi_initialized();
+  TankFixture t(0.04, 0.04, 0.04, 0.005, verification::single_fluid(1000.0, 1e-3));
+  const ParticleGrid grid(t.flow.grid(), t.flow.geometry(), t.flow.active_faces(), 0.005,
+                          KernelOptions{29, 2.0});
+  const auto unit = unit_sample_points();
+  std::mt19937 random(23);
+  std::uniform_real_distribution<double> position(-0.002, 0.042), size(0.0005, 0.0049),
+      step(-1.0, 1.0);
+  int keyed = 0, differences = 0, held = 0, changed = 0, wrong_holds = 0;
+  for (int n = 0; n < 4000; ++n) {
+    const Vec3 x{position(random), position(random), position(random)};
+    const double r = size(random);
+    const std::uint64_t key = grid.point_key(x, r);
+    if (key == ParticleGrid::no_key) continue;
+    ++keyed;
+    std::uint32_t cells[29];
+    grid.key_cells(key, cells);
+    for (int k = 0; k < 29; ++k)
+      differences += cells[k] != grid.receiver(grid.cell_of(x + r * unit[k])) ? 1 : 0;
+    // Moves from 1 um to 1 mm: most keep the key, some cross a cell boundary of a point.
+    const double reach = std::pow(10.0, -6.0 + 3.0 * (0.5 + 0.5 * step(random)));
+    const Vec3 moved = x + reach * Vec3{step(random), step(random), step(random)};
+    const bool holds = grid.key_holds(key, moved, r);
+    wrong_holds += holds != (grid.point_key(moved, r) == key) ? 1 : 0;
+    (holds ? held : changed) += 1;
+  }
+  std::printf("point keys: %d keyed of 4000; after a move %d kept, %d changed\n", keyed, held,
+              changed);
+  EXPECT_EQ(differences, 0);
+  EXPECT_EQ(wrong_holds, 0);
+  EXPECT_GT(held, 100);  // both outcomes were tried
+  EXPECT_GT(changed, 100);
+}
+
+// The interval's deposits held back per particle while its point cells stay the same
+// (FluidCoupling::deposit) give the mean of the particles' volumes over the deposits, with
+// particles crossing cells, larger than a cell (the direct path) and added mid-interval.
+// Reference: each deposit's volumes added to a cell field one point at a time
+// (ParticleGrid::deposit) and averaged; tolerance 1e-9 in eps: the deposits are summed in units
+// of 2^-30 of a nominal point's volume (2.1e-18 m^3 here), each share rounded to the unit, so a
+// cell of 1.25e-7 m^3 holding up to a few hundred points' rounding is off by below 1e-9.
+TEST(Deposition, HeldDepositsGiveTheMeanOfTheDeposits) {
+  ensure_mpi_initialized();
+  FluidProperties fluid = verification::single_fluid(1280.0, 1.2e-3);
+  TankFixture t(0.04, 0.04, 0.04, 0.005, fluid);
+  t.flow.fill_below(1.0);
+  Particles p;
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> where(0.0, 0.04), speed(-2.0, 2.0);
+  auto add = [&](int count) {
+    for (int n = 0; n < count; ++n) {
+      p.add({where(random), where(random), where(random)}, 0.0025, 2200.0);
+      p.velocity.back() = {speed(random), speed(random), speed(random)};
+    }
+  };
+  add(150);
+  for (int n = 0; n < 5; ++n) p.add({where(random), where(random), where(random)}, 0.0055, 2200.0);
+  CouplingSettings settings;
+  settings.fluid_fraction_time = 0.0;
+  settings.min_fluid_fraction = 1e-6;  // nothing clipped: eps is the mean deposit's
+  FluidCoupling coupling(t.flow, settings, 0.005);
+  coupling.start(p);
+  const ParticleGrid& grid = coupling.particle_grid();
+  std::vector<double> volume(t.flow.grid().cell_count(), 0.0);
+  const int deposits = 10;
+  for (int d = 0; d < deposits; ++d) {
+    if (d == 4) add(30);  // the slots change in the interval
+    for (std::size_t i = 0; i < p.size(); ++i) p.position[i] += 2e-4 * p.velocity[i];
+    coupling.deposit(p, {}, d == deposits - 1);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      grid.deposit(p.position[i], p.radius[i], 4.0 / 3.0 * M_PI * std::pow(p.radius[i], 3), volume);
+  }
+  for (double& v : volume) v /= deposits;
+  std::vector<double> expected;
+  coupling.fluid_fraction_of(volume, expected);
+  coupling.exchange_to_fluid(p, 1e-4);
+  double worst = 0.0;
+  for (std::size_t c = 0; c < expected.size(); ++c)
+    worst = std::max(worst, std::abs(1.0 - coupling.solid_fraction()[c] - expected[c]));
+  std::printf("held deposits: largest |eps - eps of the direct deposits| %.2e\n", worst);
+  EXPECT_LT(worst, 1e-9);
+}
+
 // S is symmetric, so interpolation (D^T S) is the transpose of deposition (S D): the property
 // exact momentum exchange needs (docs/coupling.md section 4). Reference: sum (S x) y =
 // sum x (S y) for any x, y; tolerance 1e-13 relative. Far from walls a point spreads with
