@@ -996,15 +996,23 @@ void FlowSolver::fill_below(double level) {
 }
 
 void FlowSolver::set_momentum_exchange(FaceField coefficient, FaceField velocity) {
+  swap_momentum_exchange(coefficient, velocity);
+}
+
+void FlowSolver::swap_momentum_exchange(FaceField& coefficient, FaceField& velocity) {
   for (int d = 0; d < 3; ++d) {
     if (coefficient[d].size() != grid_.face_count(d) || velocity[d].size() != grid_.face_count(d))
       throw std::invalid_argument("set_momentum_exchange: one value per face expected");
-    for (double b : coefficient[d])
-      if (!(b >= 0.0) || !std::isfinite(b))
-        throw std::invalid_argument("set_momentum_exchange: coefficients must be finite and >= 0");
+    const double* b = coefficient[d].data();
+    const auto faces = static_cast<std::ptrdiff_t>(coefficient[d].size());
+    bool bad = false;
+#pragma omp parallel for schedule(static) reduction(|| : bad)
+    for (std::ptrdiff_t f = 0; f < faces; ++f) bad = bad || !(b[f] >= 0.0) || !std::isfinite(b[f]);
+    if (bad)
+      throw std::invalid_argument("set_momentum_exchange: coefficients must be finite and >= 0");
   }
-  exchange_coefficient_ = std::move(coefficient);
-  exchange_velocity_ = std::move(velocity);
+  std::swap(exchange_coefficient_, coefficient);
+  std::swap(exchange_velocity_, velocity);
   exchange_ = true;
 }
 
@@ -1077,12 +1085,21 @@ double FlowSolver::gravity_torque_z() const {
 }
 
 std::vector<double> FlowSolver::pressure() const {
-  std::vector<double> p(grid_.cell_count(), 0.0);
-  const Vec3 gravity = frame_gravity_at(body_angle_);
-  for_each_open_cell([&](std::size_t c, const Vec3& x) {
-    p[c] = pressure_rgh_[c] + density_[c] * body_potential(x, gravity);
-  });
+  std::vector<double> p;
+  pressure(p);
   return p;
+}
+
+void FlowSolver::pressure(std::vector<double>& p) const {
+  p.resize(grid_.cell_count());
+  const Vec3 gravity = frame_gravity_at(body_angle_);
+  const auto cells = static_cast<std::ptrdiff_t>(p.size());
+  const double* open = geometry_.open.data();
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t c = 0; c < cells; ++c)
+    p[c] = open[c] > 0.0
+               ? pressure_rgh_[c] + density_[c] * body_potential(grid_.cell_centre(c), gravity)
+               : 0.0;
 }
 
 void FlowSolver::save(std::ostream& out) const {

@@ -111,6 +111,9 @@ class FlowSolver {
   // beta (v - u) per unit volume, implicit in the new velocity (docs/coupling.md section 4, model
   // A).
   void set_momentum_exchange(FaceField coefficient, FaceField velocity);
+  // The same from arrays the caller keeps: they are swapped with the solver's, so the caller
+  // gets the last exchange's arrays back to fill next time (no allocation in a step).
+  void swap_momentum_exchange(FaceField& coefficient, FaceField& velocity);
   void clear_momentum_exchange() { exchange_ = false; }
 
   // The fluid fraction eps of model A (docs/coupling.md section 5), one value per cell in
@@ -155,6 +158,7 @@ class FlowSolver {
   // Pressure p = p_rgh + rho Phi per cell (Pa, gauge fixed by the solver), 0 in closed cells;
   // Phi = g . x, plus omega^2 (x^2 + y^2) / 2 with g turning in a rotating frame.
   std::vector<double> pressure() const;
+  void pressure(std::vector<double>& p) const;  // the same into p (resized), threaded
   const std::vector<double>& reduced_pressure() const { return pressure_rgh_; }
   const std::vector<double>& density() const { return density_; }
   Vec3 cell_velocity(std::size_t cell) const;  // mean of the face velocities of the cell

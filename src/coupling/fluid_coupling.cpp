@@ -79,11 +79,16 @@ void FluidCoupling::deposit(const Particles& particles, const FrameMotion& frame
     }
     std::uint64_t* keys = pending_key_.data();
     std::int64_t* units = pending_units_.data();
+    double last_radius = -1.0;
+    std::int64_t share = 0;
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < n; ++p) {
       const Vec3 centre = frame_position(frame, particles.position[p]);
       const double radius = particles.radius[p];
-      const auto share = static_cast<std::int64_t>(std::llround(sphere_volume(radius) * per_point));
+      if (radius != last_radius) {  // the share of the last radius serves a monodisperse charge
+        last_radius = radius;
+        share = static_cast<std::int64_t>(std::llround(sphere_volume(radius) * per_point));
+      }
       const std::uint64_t key =
           keys[p] != ParticleGrid::no_key && kernel_.key_holds(keys[p], centre, radius)
               ? keys[p]
@@ -398,8 +403,11 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt,
     // Per unit fluid volume (model A divides the momentum equation by eps_f). The source the
     // fluid will feel, sum_f beta_f (v_f - u_f^{n+1}) h^3, needs u^{n+1}: beta and beta v are
     // kept.
-    FaceField coefficient = make_face_field(g), velocity = make_face_field(g);
+    FaceField& coefficient = exchange_coefficient_;
+    FaceField& velocity = exchange_velocity_;
     for (int d = 0; d < 3; ++d) {
+      coefficient[d].resize(g.face_count(d));
+      velocity[d].resize(g.face_count(d));
       const std::size_t stride = cell_stride(g, d);
       const auto nd = g.face_dims(d);
       const std::vector<double>& beta = beta_[d];
@@ -409,14 +417,17 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt,
         for (int j = 0; j < nd[1]; ++j)
           for (int i = 0; i < nd[0]; ++i) {
             const std::size_t f = g.face(d, i, j, k);
-            if (beta[f] == 0.0) continue;
+            if (beta[f] == 0.0) {
+              coefficient[d][f] = velocity[d][f] = 0.0;
+              continue;
+            }
             const std::size_t hi = g.cell(i, j, k), lo = hi - stride;
             const double eps_face = 0.5 * (eps_fluid_[hi] + eps_fluid_[lo]);
             coefficient[d][f] = beta[f] / eps_face;
             velocity[d][f] = beta_v[f] / beta[f];
           }
     }
-    flow_.set_momentum_exchange(std::move(coefficient), std::move(velocity));
+    flow_.swap_momentum_exchange(coefficient, velocity);
   }
 }
 
@@ -478,7 +489,8 @@ void FluidCoupling::forces_on_particles(const Particles& particles, const FrameM
     const bool keep = last_.sub_steps == 1;
     for (int d = 0; d < 3; ++d)
       kernel_.to_cells(keep ? flow_.velocity()[d] : mean_velocity[d], d, smoothed_velocity_[d]);
-    const std::vector<double> p = flow_.pressure();
+    flow_.pressure(pressure_);
+    const std::vector<double>& p = pressure_;
     const auto& active = flow_.active_faces();
     for (int d = 0; d < 3; ++d) {
       const std::size_t stride = cell_stride(g, d);
@@ -532,21 +544,48 @@ void FluidCoupling::forces_on_particles(const Particles& particles, const FrameM
           -sphere_volume(particles.radius[q]) * Vec3{grad_p[0][q], grad_p[1][q], grad_p[2][q]};
       forces_[q] = frame_vector_to_lab(frame, drags_[q] + pressures_[q]);
     }
-    // The totals in the particles' order (the same sums on any thread count), in the fluid's
-    // frame; a turn about z keeps the z torques.
-    for (std::size_t q = 0; q < n; ++q) {
-      const Vec3 drag = drags_[q];
-      const Vec3 pressure = pressures_[q];
-      const Vec3 x = frame_position(frame, particles.position[q]);
-      last_.drag_on_particles += drag;
-      last_.pressure_on_particles += pressure;
-      last_.drag_torque_z += cross(x, drag).z;
-      last_.pressure_torque_z += cross(x, pressure).z;
+    // The totals in blocks of a fixed size, each block's sum in order and the blocks' in
+    // order: the same sums on any thread count. In the fluid's frame; a turn about z keeps the
+    // z torques.
+    const std::size_t blocks = (n + total_block - 1) / total_block;
+    std::vector<PartialTotals>& partial = totals_;
+    partial.assign(blocks, PartialTotals{});
+#pragma omp parallel for schedule(static)
+    for (std::size_t b = 0; b < blocks; ++b) {
+      PartialTotals sum;
+      for (std::size_t q = b * total_block; q < std::min(n, (b + 1) * total_block); ++q) {
+        const Vec3 drag = drags_[q];
+        const Vec3 pressure = pressures_[q];
+        const Vec3 x = frame_position(frame, particles.position[q]);
+        sum.drag += drag;
+        sum.pressure += pressure;
+        sum.drag_torque_z += cross(x, drag).z;
+        sum.pressure_torque_z += cross(x, pressure).z;
+      }
+      partial[b] = sum;
+    }
+    for (const PartialTotals& sum : partial) {
+      last_.drag_on_particles += sum.drag;
+      last_.pressure_on_particles += sum.pressure;
+      last_.drag_torque_z += sum.drag_torque_z;
+      last_.pressure_torque_z += sum.pressure_torque_z;
     }
     for (int d = 0; d < 3; ++d) {
+      const std::size_t faces = beta_[d].size(),
+                        face_blocks = (faces + total_block - 1) / total_block;
+      std::vector<double>& face_partial = source_totals_;
+      face_partial.assign(face_blocks, 0.0);
+      const double *beta = beta_[d].data(), *beta_v = beta_v_[d].data(),
+                   *u = mean_velocity[d].data();
+#pragma omp parallel for schedule(static)
+      for (std::size_t b = 0; b < face_blocks; ++b) {
+        double source = 0.0;
+        for (std::size_t f = b * total_block; f < std::min(faces, (b + 1) * total_block); ++f)
+          if (beta[f] != 0.0) source += beta_v[f] - beta[f] * u[f];
+        face_partial[b] = source;
+      }
       double source = 0.0;
-      for (std::size_t f = 0; f < beta_[d].size(); ++f)
-        if (beta_[d][f] != 0.0) source += beta_v_[d][f] - beta_[d][f] * mean_velocity[d][f];
+      for (double part : face_partial) source += part;
       last_.drag_source_on_fluid[d] = source * h3;
     }
   }

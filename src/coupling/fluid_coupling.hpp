@@ -152,6 +152,17 @@ class FluidCoupling {
   std::array<std::vector<double>, 3> gradient_, gradient_cells_;
   std::array<std::vector<double>, 3> u_at_, share_at_, grad_p_at_;  // per particle
   std::vector<double> alpha_at_, eps_at_;
+  std::vector<double> pressure_;                        // p^{n+1} per cell
+  FaceField exchange_coefficient_, exchange_velocity_;  // swapped with the fluid's each step
+  // The exchange's totals are summed in blocks of this many particles (or faces), then the
+  // blocks in order: the same bits on any thread count.
+  static constexpr std::size_t total_block = 4096;
+  struct PartialTotals {
+    Vec3 drag, pressure;
+    double drag_torque_z = 0.0, pressure_torque_z = 0.0;
+  };
+  std::vector<PartialTotals> totals_;
+  std::vector<double> source_totals_;
   ExchangeTotals last_;
   StageTimers timers_;
   int stage_deposit_, stage_interpolate_, stage_fluid_;

@@ -21,7 +21,7 @@ constexpr double largest_sweep_weight = 1.0 / 6.0;  // keeps every sweep a conve
 ParticleGrid::ParticleGrid(const FluidGrid& grid, const OpenGeometry& geometry,
                            const std::array<std::vector<unsigned char>, 3>& active,
                            double particle_diameter, const KernelOptions& options)
-    : grid_(grid), geometry_(geometry), active_(active) {
+    : grid_(grid), geometry_(geometry), active_(active), inverse_h_(1.0 / grid.h) {
   if (options.sample_points == 29) {
     const auto points = unit_sample_points();
     unit_points_.assign(points.begin(), points.end());
@@ -52,7 +52,7 @@ ParticleGrid::ParticleGrid(const FluidGrid& grid, const OpenGeometry& geometry,
         below += values[j] < values[i] || (values[j] == values[i] && j < i);
       axis_rank_[a][i] = static_cast<std::uint8_t>(below);
     }
-    axis_sorted_[a].resize(values.size());
+    axis_count_[a] = static_cast<unsigned>(values.size());
     for (std::size_t i = 0; i < values.size(); ++i) axis_sorted_[a][axis_rank_[a][i]] = values[i];
   }
   if (!(options.kernel_width >= 0.0) || !std::isfinite(options.kernel_width))
@@ -130,6 +130,11 @@ void ParticleGrid::build_sweep_stencils() {
         else
           boundary_.push_back(b);
       }
+  for (const std::uint32_t c : interior_)
+    if (!interior_runs_.empty() && interior_runs_.back().end == c)
+      ++interior_runs_.back().end;
+    else
+      interior_runs_.push_back({c, c + 1});
 }
 
 std::size_t ParticleGrid::cell_of(const Vec3& x) const {
@@ -166,7 +171,7 @@ void ParticleGrid::point_cells(const Vec3& centre, double radius, std::uint32_t*
 // highest: the key is the centre's cell (32 bits) and n0, n2 per axis (4 bits each).
 std::uint64_t ParticleGrid::point_key(const Vec3& centre, double radius) const {
   const FluidGrid& g = grid_;
-  const double inverse_h = 1.0 / g.h;
+  const double inverse_h = inverse_h_;
   const std::array<int, 3> dims = g.cell_dims();
   std::array<int, 3> base{};
   std::array<double, 3> fraction{};
@@ -192,38 +197,6 @@ std::uint64_t ParticleGrid::point_key(const Vec3& centre, double radius) const {
     key |= static_cast<std::uint64_t>(low | high << 4) << (8 * a);
   }
   return key;
-}
-
-bool ParticleGrid::key_holds(std::uint64_t key, const Vec3& centre, double radius) const {
-  const FluidGrid& g = grid_;
-  if (!(radius < g.h)) return false;
-  const double inverse_h = 1.0 / g.h;
-  std::array<int, 3> base{};
-  std::array<double, 3> fraction{};
-  for (int a = 0; a < 3; ++a) {
-    const double t = (centre[a] - g.origin[a]) * inverse_h;
-    const double b = std::floor(t);
-    base[a] = static_cast<int>(b);
-    fraction[a] = t - b;
-  }
-  // The same cell as the key's, so away from the edge as when the key was made.
-  if (static_cast<std::uint64_t>(g.cell(base[0], base[1], base[2])) != key >> 32) return false;
-  const double scale = radius * inverse_h;
-  for (int a = 0; a < 3; ++a) {
-    const std::vector<double>& sorted = axis_sorted_[a];
-    const auto count = static_cast<unsigned>(sorted.size());
-    const unsigned counts = static_cast<unsigned>(key >> (8 * a)) & 0xffu;
-    const unsigned low = counts & 0xfu, above = count - (counts >> 4);
-    // The truncation of point_key, by rank; it does not fall as the rank rises.
-    auto shifted = [&](unsigned r) {
-      return static_cast<int>(fraction[a] + scale * sorted[r] + 1.0);
-    };
-    if (low > 0 && shifted(low - 1) != 0) return false;
-    if (low < count && shifted(low) == 0) return false;
-    if (above < count && shifted(above) != 2) return false;
-    if (above > 0 && shifted(above - 1) == 2) return false;
-  }
-  return true;
 }
 
 void ParticleGrid::key_cells(std::uint64_t key, std::uint32_t* out) const {
@@ -256,23 +229,23 @@ double ParticleGrid::sample(const Vec3& centre, double radius,
 void ParticleGrid::sweep(const double* f, double* next) const {
   const FluidGrid& g = grid_;
   const std::ptrdiff_t sy = g.nx, sz = static_cast<std::ptrdiff_t>(g.nx) * g.ny;
-  const std::ptrdiff_t interior = static_cast<std::ptrdiff_t>(interior_.size()),
+  const std::ptrdiff_t runs = static_cast<std::ptrdiff_t>(interior_runs_.size()),
                        boundary = static_cast<std::ptrdiff_t>(boundary_.size());
-  const std::uint32_t* cells = interior_.data();
+  const CellRun* run = interior_runs_.data();
   const double weight = weight_;
 #pragma omp for schedule(static) nowait
-  for (std::ptrdiff_t n = 0; n < interior; ++n) {
-    const std::ptrdiff_t c = cells[n];
-    const double centre = f[c];
-    double change = 0.0;
-    change += f[c - 1] - centre;
-    change += f[c + 1] - centre;
-    change += f[c - sy] - centre;
-    change += f[c + sy] - centre;
-    change += f[c - sz] - centre;
-    change += f[c + sz] - centre;
-    next[c] = centre + weight * change;
-  }
+  for (std::ptrdiff_t r = 0; r < runs; ++r)
+    for (std::ptrdiff_t c = run[r].begin; c < run[r].end; ++c) {
+      const double centre = f[c];
+      double change = 0.0;
+      change += f[c - 1] - centre;
+      change += f[c + 1] - centre;
+      change += f[c - sy] - centre;
+      change += f[c + sy] - centre;
+      change += f[c - sz] - centre;
+      change += f[c + sz] - centre;
+      next[c] = centre + weight * change;
+    }
 #pragma omp for schedule(static) nowait
   for (std::ptrdiff_t n = 0; n < boundary; ++n) {
     const BoundaryStencil& b = boundary_[n];
@@ -338,29 +311,42 @@ void ParticleGrid::to_cells(const std::vector<double>& face_values, int d,
       }
 }
 
+// Each face gathers what its two cells give it (a cell gives its low face w_lo v_c and its high
+// face w_hi v_c): one pass, each face written once. The two gifts are added in the order of a
+// scatter over the cells by parity of their index along d (even cells first), cells of value 0
+// giving nothing, so the sums are those of that scatter.
 void ParticleGrid::add_to_faces(const std::vector<double>& cell_values, int d,
                                 std::vector<double>& out) const {
   const FluidGrid& g = grid_;
   const std::vector<unsigned char>& on = active_[d];
-  const std::size_t fs = face_stride(g, d);
-  // Faces are shared by two cells along d: one pass per parity of the index keeps the writes
-  // of a thread apart.
-  for (int parity = 0; parity < 2; ++parity) {
+  const std::ptrdiff_t fs = static_cast<std::ptrdiff_t>(face_stride(g, d)),
+                       cs = static_cast<std::ptrdiff_t>(cell_stride(g, d));
+  const std::array<int, 3> nd = g.face_dims(d), dims = g.cell_dims();
+  const double* v = cell_values.data();
 #pragma omp parallel for schedule(static)
-    for (int k = 0; k < g.nz; ++k)
-      for (int j = 0; j < g.ny; ++j)
-        for (int i = 0; i < g.nx; ++i) {
-          const std::array<int, 3> ijk{i, j, k};
-          if (ijk[d] % 2 != parity) continue;
-          const std::size_t c = g.cell(i, j, k);
-          if (cell_values[c] == 0.0) continue;
-          const std::size_t f = g.face(d, i, j, k), f_hi = f + fs;
-          const double w_lo = on[f] ? (on[f_hi] ? 0.5 : 1.0) : 0.0;
-          const double w_hi = on[f_hi] ? (on[f] ? 0.5 : 1.0) : 0.0;
-          out[f] += w_lo * cell_values[c];
-          out[f_hi] += w_hi * cell_values[c];
+  for (int k = 0; k < nd[2]; ++k)
+    for (int j = 0; j < nd[1]; ++j)
+      for (int i = 0; i < nd[0]; ++i) {
+        const std::array<int, 3> ijk{i, j, k};
+        const int m = ijk[d];  // the face lies between cells m - 1 and m along d
+        const auto f = static_cast<std::ptrdiff_t>(g.face(d, i, j, k));
+        // The cell above the face, as index (past the grid's end when m = dims[d]).
+        const auto hi = static_cast<std::ptrdiff_t>(
+            i + static_cast<std::ptrdiff_t>(g.nx) * (j + static_cast<std::ptrdiff_t>(g.ny) * k));
+        double from_hi = 0.0, from_lo = 0.0;
+        const bool give_hi = m < dims[d] && v[hi] != 0.0, give_lo = m > 0 && v[hi - cs] != 0.0;
+        if (give_hi) from_hi = (on[f] ? (on[f + fs] ? 0.5 : 1.0) : 0.0) * v[hi];
+        if (give_lo) from_lo = (on[f] ? (on[f - fs] ? 0.5 : 1.0) : 0.0) * v[hi - cs];
+        double sum = out[f];
+        if (m % 2 == 0) {
+          if (give_hi) sum += from_hi;
+          if (give_lo) sum += from_lo;
+        } else {
+          if (give_lo) sum += from_lo;
+          if (give_hi) sum += from_hi;
         }
-  }
+        out[f] = sum;
+      }
 }
 
 }  // namespace millsim

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -41,7 +42,36 @@ class ParticleGrid {
   void key_cells(std::uint64_t key, std::uint32_t* out) const;
   // Whether point_key(centre, radius) == key, for a key that is not no_key: the centre's cell
   // and, per axis, the two coordinates on each side of the key's counts.
-  bool key_holds(std::uint64_t key, const Vec3& centre, double radius) const;
+  bool key_holds(std::uint64_t key, const Vec3& centre, double radius) const {
+    const FluidGrid& g = grid_;
+    if (!(radius < g.h)) return false;
+    std::array<int, 3> base{};
+    std::array<double, 3> fraction{};
+    for (int a = 0; a < 3; ++a) {
+      const double t = (centre[a] - g.origin[a]) * inverse_h_;
+      const double b = std::floor(t);
+      base[a] = static_cast<int>(b);
+      fraction[a] = t - b;
+    }
+    // The same cell as the key's, so away from the edge as when the key was made.
+    if (static_cast<std::uint64_t>(g.cell(base[0], base[1], base[2])) != key >> 32) return false;
+    const double scale = radius * inverse_h_;
+    for (int a = 0; a < 3; ++a) {
+      const double* sorted = axis_sorted_[a].data();
+      const unsigned count = axis_count_[a];
+      const unsigned counts = static_cast<unsigned>(key >> (8 * a)) & 0xffu;
+      const unsigned low = counts & 0xfu, above = count - (counts >> 4);
+      // point_key's truncation, by rank; it does not fall as the rank rises.
+      auto shifted = [&](unsigned r) {
+        return static_cast<int>(fraction[a] + scale * sorted[r] + 1.0);
+      };
+      if (low > 0 && shifted(low - 1) != 0) return false;
+      if (low < count && shifted(low) == 0) return false;
+      if (above < count && shifted(above) != 2) return false;
+      if (above > 0 && shifted(above - 1) == 2) return false;
+    }
+    return true;
+  }
   // The mean over the particle's sample points of a (smoothed) cell field.
   double sample(const Vec3& centre, double radius, const std::vector<double>& field) const;
 
@@ -72,13 +102,15 @@ class ParticleGrid {
   const FluidGrid& grid_;
   const OpenGeometry& geometry_;
   const std::array<std::vector<unsigned char>, 3>& active_;
+  double inverse_h_;  // 1 / h
   std::vector<Vec3> unit_points_;
   // The points' distinct coordinates per axis, and each point's index into them: the fast
   // path of point_cells() truncates each distinct coordinate once. axis_rank_: each distinct
   // coordinate's place in ascending order (point_key).
   std::array<std::vector<double>, 3> axis_values_;
   std::array<std::vector<std::uint8_t>, 3> axis_rank_;
-  std::array<std::vector<double>, 3> axis_sorted_;  // the distinct coordinates by rank
+  std::array<std::array<double, 15>, 3> axis_sorted_{};  // the distinct coordinates by rank
+  std::array<unsigned, 3> axis_count_{};
   std::vector<std::array<std::uint8_t, 3>> axis_index_;
   std::vector<std::uint32_t> receiver_;
   int sweeps_ = 0;
@@ -94,6 +126,11 @@ class ParticleGrid {
   // One sweep of the field `from` into the open cells of `to` (the caller's threads share it).
   void sweep(const double* from, double* to) const;
   std::vector<std::uint32_t> interior_;
+  // interior_ as runs of consecutive cells [begin, end): the sweep's inner loop is contiguous.
+  struct CellRun {
+    std::uint32_t begin, end;
+  };
+  std::vector<CellRun> interior_runs_;
   std::vector<BoundaryStencil> boundary_;
   // The two buffers of smooth(): the sweeps go field -> A -> B -> A ... -> field, so the field
   // is neither copied nor swapped and its closed cells are never written (the sweeps read open
