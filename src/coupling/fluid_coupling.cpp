@@ -17,6 +17,16 @@ double sphere_volume(double radius) {
   return 4.0 / 3.0 * M_PI * radius * radius * radius;
 }
 
+// to = from, by the threads.
+void copy_threaded(const std::vector<double>& from, std::vector<double>& to) {
+  to.resize(from.size());
+  const auto n = static_cast<std::ptrdiff_t>(from.size());
+  const double* in = from.data();
+  double* out = to.data();
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t i = 0; i < n; ++i) out[i] = in[i];
+}
+
 }  // namespace
 
 FluidCoupling::FluidCoupling(FlowSolver& flow, const CouplingSettings& settings,
@@ -180,16 +190,26 @@ double FluidCoupling::fluid_fraction_of_smoothing(std::vector<double>& smoothed,
   const double h3 = flow_.grid().cell_volume(), lowest = settings_.min_fluid_fraction;
   eps.resize(smoothed.size());
   const auto cells = static_cast<std::ptrdiff_t>(smoothed.size());
+  // The clipped volume summed in blocks of cells, then the blocks in order (the same bits on
+  // any thread count).
+  const std::ptrdiff_t block = static_cast<std::ptrdiff_t>(total_block),
+                       blocks = (cells + block - 1) / block;
+  std::vector<double>& partial = clipped_totals_;
+  partial.assign(static_cast<std::size_t>(blocks), 0.0);
 #pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t c = 0; c < cells; ++c)
-    eps[c] = open[c] != 0.0 ? 1.0 - smoothed[c] / (open[c] * h3) : 1.0;
-  // The clipped volume summed in cell order (the same bits on any thread count).
-  double clipped = 0.0;
-  for (std::ptrdiff_t c = 0; c < cells; ++c)
-    if (open[c] != 0.0 && eps[c] < lowest) {
-      clipped += (lowest - eps[c]) * open[c] * h3;
-      eps[c] = lowest;
+  for (std::ptrdiff_t b = 0; b < blocks; ++b) {
+    double clipped = 0.0;
+    for (std::ptrdiff_t c = b * block; c < std::min(cells, (b + 1) * block); ++c) {
+      eps[c] = open[c] != 0.0 ? 1.0 - smoothed[c] / (open[c] * h3) : 1.0;
+      if (open[c] != 0.0 && eps[c] < lowest) {
+        clipped += (lowest - eps[c]) * open[c] * h3;
+        eps[c] = lowest;
+      }
     }
+    partial[static_cast<std::size_t>(b)] = clipped;
+  }
+  double clipped = 0.0;
+  for (double part : partial) clipped += part;
   return clipped;
 }
 
@@ -228,7 +248,7 @@ void FluidCoupling::locate(const Particles& particles, const FrameMotion& frame)
   const std::size_t cells = flow_.grid().cell_count();
   const int team = omp_get_max_threads();
   const auto threads = static_cast<std::size_t>(team);
-  fill_.assign(threads * cells, 0);
+  fill_.resize(threads * cells);
   cell_points_.resize(cells + 1);
   point_particle_.resize(point_cells_.size());
 #pragma omp parallel num_threads(team)
@@ -237,6 +257,7 @@ void FluidCoupling::locate(const Particles& particles, const FrameMotion& frame)
                used = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t first = n * t / used, last = n * (t + 1) / used;
     std::uint32_t* mine = &fill_[t * cells];
+    std::fill(mine, mine + cells, 0u);
     for (std::size_t e = first * m; e < last * m; ++e) ++mine[point_cells_[e]];
 #pragma omp barrier
 #pragma omp single
@@ -341,13 +362,13 @@ void FluidCoupling::exchange_to_fluid(const Particles& particles, double dt,
     for (std::size_t c = 0; c < eps_fluid_.size(); ++c)
       eps_fluid_[c] = before[c] + follow * (eps_new[c] - before[c]);
   } else {
-    eps_fluid_ = eps_new;
+    copy_threaded(eps_new, eps_fluid_);
   }
   {
     // 2. Drag coefficients from the fluid state u^n at the particles, and the fluid's
     //    implicit source from the same coefficients and kernel (docs/coupling.md section 4).
     ScopedStage timer(timers_, stage_interpolate_);
-    alpha_smoothed_ = flow_.slurry_fraction();
+    copy_threaded(flow_.slurry_fraction(), alpha_smoothed_);
     if (smoothed_velocity_valid_) {
       kernel_.smooth(alpha_smoothed_);
     } else {
@@ -439,7 +460,7 @@ FlowStepInfo FluidCoupling::step_fluid(double dt) {
     //    linearly from the last step's value to the new one.
     ScopedStage timer(timers_, stage_fluid_);
     smoothed_velocity_valid_ = false;
-    eps_old_ = flow_.porous() ? flow_.fluid_fraction() : eps_fluid_;
+    copy_threaded(flow_.porous() ? flow_.fluid_fraction() : eps_fluid_, eps_old_);
     const std::vector<double>& eps_old = eps_old_;
     flow_.set_fluid_fraction(eps_fluid_);
     const double stable = flow_.stable_step();

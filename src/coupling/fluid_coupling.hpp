@@ -163,6 +163,7 @@ class FluidCoupling {
   };
   std::vector<PartialTotals> totals_;
   std::vector<double> source_totals_;
+  mutable std::vector<double> clipped_totals_;  // of fluid_fraction_of
   ExchangeTotals last_;
   StageTimers timers_;
   int stage_deposit_, stage_interpolate_, stage_fluid_;
