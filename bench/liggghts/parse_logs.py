@@ -67,7 +67,7 @@ def main():
             continue
         r = rot[-1]
         case = os.path.basename(os.path.dirname(path))
-        if case not in ("seed", "quick"):
+        if case not in ("seed", "quick", "liner"):
             continue
         pss = r["atoms"] * r["steps"] / r["loop"]
         zc = "-"

@@ -8,19 +8,24 @@
 #   seed         seed mill: from that restart, rotate NROT steps; REPEATS times each
 #                with 1 and 2 MPI ranks (2-rank grid P2GRID). Measured = LIGGGHTS
 #                "Loop time" of the rotating run only.
-#   quick        quick slice: whole job (insert, 20,000 settle steps, 64,750 rotating
-#                steps = 1 revolution), QREPEATS times each with 1 and 2 ranks
+#   quick        quick slice: whole job (insert, 20,000 settle steps, QNROT rotating
+#                steps, 64,750 = 1 revolution), QREPEATS times each with 1 and 2 ranks
+#   liner        the same with millsim's 8 STL lifter bars (in.quick_liner, the file of
+#                cases/quick/dem_liner.toml): whole job, LNROT rotating steps, QREPEATS
+#                times each with NPS ranks; torque on each mesh in $OUT/liner/torque.*
 #   summary      parse the logs into out/summary.md (parse_logs.py)
 #   all          stl seed-settle seed quick summary
 #
 # Environment (defaults):  LIGGGHTS=liggghts  NSETTLE=300000  NROT=3000  REPEATS=3
-#   QREPEATS=1  P2GRID="1 1 2"  SETTLE_GRID="1 1 2"  OUT=<this dir>/out
+#   QREPEATS=1  QNROT=64750  LNROT=64750  P2GRID="1 1 2"  SETTLE_GRID="1 1 2"  OUT=<this dir>/out
 #   NPS="1 2" (rank counts to measure)  TAG="" (suffix added to log names)
 #   SEED_RESTART=$OUT/seed/restart.settled
 #   IDLE_MAX=0.3 IDLE_WAIT=120: before each run wait up to IDLE_WAIT s for the machine
 #   to be nearly idle (< IDLE_MAX busy cores; other users' load skews timings badly)
-# Logs: $OUT/seed/log.*, $OUT/quick/log.*  (LIGGGHTS logs + stdout *.out + wall times)
-# Requires: Debian package liggghts (3.8.0), openmpi-bin. Run as root -> --allow-run-as-root.
+# Logs: $OUT/seed/log.*, $OUT/quick/log.*, $OUT/liner/log.*  (LIGGGHTS logs + stdout *.out
+#   + wall times)
+# Requires: Debian package liggghts (3.8.0: `apt-get install -y liggghts`, binary
+# /usr/bin/liggghts; it pulls openmpi-bin). Run as root -> --allow-run-as-root.
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 cd "$HERE"
@@ -31,6 +36,8 @@ REPEATS=${REPEATS:-3}
 NPS=${NPS:-"1 2"}
 TAG=${TAG:-}
 QREPEATS=${QREPEATS:-1}
+QNROT=${QNROT:-64750}
+LNROT=${LNROT:-64750}
 P2GRID=${P2GRID:-"1 1 2"}
 SETTLE_GRID=${SETTLE_GRID:-"1 1 2"}
 OUT=${OUT:-$HERE/out}
@@ -116,7 +123,21 @@ do_quick() {
       local tag="np${np}.r${r}${TAG}"
       echo "quick slice $tag grid=($grid)"
       launch "$np" "$grid" "$OUT/quick/log.job.$tag" "$OUT/quick/job.$tag.out" \
-        -in in.quick_slice $(stlvars slice)
+        -in in.quick_slice $(stlvars slice) -var nrot "$QNROT"
+    done
+  done
+}
+
+do_liner() {
+  mkdir -p "$OUT/liner"
+  for r in $(seq 1 "$QREPEATS"); do
+    for np in $NPS; do
+      local grid="1 1 1"; [ "$np" = 2 ] && grid=$P2GRID
+      local tag="np${np}.r${r}${TAG}"
+      echo "quick slice with the STL liner $tag grid=($grid)"
+      launch "$np" "$grid" "$OUT/liner/log.job.$tag" "$OUT/liner/job.$tag.out" \
+        -in in.quick_liner $(stlvars slice) -var nrot "$LNROT" \
+        -var torque_out "$OUT/liner/torque.$tag.txt"
     done
   done
 }
@@ -130,6 +151,7 @@ for step in "$@"; do
     seed-settle) do_seed_settle ;;
     seed) do_seed ;;
     quick) do_quick ;;
+    liner) do_liner ;;
     summary) do_summary ;;
     all) do_stl; do_seed_settle; do_seed; do_quick; do_summary ;;
     *) echo "unknown step $step"; exit 2 ;;
