@@ -4,7 +4,8 @@
 #   LIGGGHTS 3.8, 1 rank, with the same STL file as millsim (bench/liggghts/in.quick_liner);
 #   millsim, 1 thread, cases/quick/dem_liner.toml (the STL liner);
 #   millsim, 1 thread, its parametric twin (mill.lifters.* instead of the [[mill.liner]] table);
-#   with SMOOTH=1 also the smooth quick slice in both codes (in.quick_slice, cases/quick/dem.toml).
+#   in the first SMOOTH rounds also the smooth quick slice in both codes (in.quick_slice,
+#   cases/quick/dem.toml).
 # Every job is the whole job: insert 8,307 balls, settle 0.4 s with the mill at rest, turn NROT
 # steps (64,750 = one revolution), dt 2e-5 s, skin 1.5 mm, the same E, nu, e, mu. The millsim
 # cases run without their [wear] table (LIGGGHTS computes no wear) and without VTK, plots and
@@ -65,12 +66,12 @@ for rep in $(seq "$REPS"); do
   lig+=("$(liggghts_job liner "r$rep")")
   stl+=("$(millsim_job "$OUT/cases/stl.toml" "stl.r$rep")")
   bars+=("$(millsim_job "$OUT/cases/bars.toml" "bars.r$rep")")
-  if [ "$SMOOTH" = 1 ]; then
+  if [ "$rep" -le "$SMOOTH" ]; then
     ligs+=("$(liggghts_job quick "r$rep")")
     smooth+=("$(millsim_job "$ROOT/cases/quick/dem.toml" "smooth.r$rep")")
   fi
-  echo "bench: round $rep: LIGGGHTS ${lig[-1]} s, millsim STL ${stl[-1]} s," \
-    "parametric ${bars[-1]} s${ligs:+, smooth: LIGGGHTS ${ligs[-1]} s, millsim ${smooth[-1]} s}" >&2
+  echo "bench: round $rep: LIGGGHTS ${lig[-1]} s, millsim STL ${stl[-1]} s, parametric ${bars[-1]} s" >&2
+  [ "$rep" -le "$SMOOTH" ] && echo "bench: round $rep, smooth: LIGGGHTS ${ligs[-1]} s, millsim ${smooth[-1]} s" >&2
 done
 
 $PY - "$OUT" "${lig[*]}" "${stl[*]}" "${bars[*]}" "${ligs[*]:-}" "${smooth[*]:-}" <<'EOF' | tee "$BUILD/bench/liner_side_by_side.md"
