@@ -71,7 +71,9 @@ for rep in $(seq "$REPS"); do
     smooth+=("$(millsim_job "$ROOT/cases/quick/dem.toml" "smooth.r$rep")")
   fi
   echo "bench: round $rep: LIGGGHTS ${lig[-1]} s, millsim STL ${stl[-1]} s, parametric ${bars[-1]} s" >&2
-  [ "$rep" -le "$SMOOTH" ] && echo "bench: round $rep, smooth: LIGGGHTS ${ligs[-1]} s, millsim ${smooth[-1]} s" >&2
+  if [ "$rep" -le "$SMOOTH" ]; then
+    echo "bench: round $rep, smooth: LIGGGHTS ${ligs[-1]} s, millsim ${smooth[-1]} s" >&2
+  fi
 done
 
 $PY - "$OUT" "${lig[*]}" "${stl[*]}" "${bars[*]}" "${ligs[*]:-}" "${smooth[*]:-}" <<'EOF' | tee "$BUILD/bench/liner_side_by_side.md"
