@@ -413,22 +413,30 @@ void FlowSolver::compute_curvature() {
   }
 }
 
-FaceField FlowSolver::porous_aperture(const std::vector<double>& eps) const {
+void FlowSolver::porous_aperture(const std::vector<double>& eps, FaceField& a) const {
   const FluidGrid& g = grid_;
   const Strides st = strides_of(g);
-  FaceField a = geometry_.aperture;
   for (int d = 0; d < 3; ++d) {
     const auto nd = g.face_dims(d);
-    for (int k = 1; k < nd[2] - 1; ++k)
-      for (int j = 1; j < nd[1] - 1; ++j)
-        for (int i = 1; i < nd[0] - 1; ++i) {
+    const std::vector<double>& whole = geometry_.aperture[d];
+    std::vector<double>& out = a[d];
+    out.resize(whole.size());
+    // eps_f = (eps_lo + eps_hi) / 2 on the open inner faces; the others keep the aperture.
+#pragma omp parallel for schedule(static)
+    for (int k = 0; k < nd[2]; ++k)
+      for (int j = 0; j < nd[1]; ++j)
+        for (int i = 0; i < nd[0]; ++i) {
           const std::size_t f = g.face(d, i, j, k);
-          if (a[d][f] == 0.0) continue;
+          const bool inner =
+              i > 0 && i < nd[0] - 1 && j > 0 && j < nd[1] - 1 && k > 0 && k < nd[2] - 1;
+          if (!inner || whole[f] == 0.0) {
+            out[f] = whole[f];
+            continue;
+          }
           const std::size_t hi = g.cell(i, j, k), lo = hi - st.cell[d];
-          a[d][f] *= 0.5 * (eps[hi] + eps[lo]);
+          out[f] = whole[f] * (0.5 * (eps[hi] + eps[lo]));
         }
   }
-  return a;
 }
 
 void FlowSolver::start_fluid_fraction(const std::vector<double>& eps) {
@@ -443,17 +451,21 @@ void FlowSolver::start_fluid_fraction(const std::vector<double>& eps) {
 void FlowSolver::set_fluid_fraction(const std::vector<double>& eps) {
   if (eps.size() != grid_.cell_count())
     throw std::invalid_argument("set_fluid_fraction: one value per cell expected");
-  for (double e : eps)
-    if (!(e > 0.0 && e <= 1.0))
-      throw std::invalid_argument("set_fluid_fraction: eps must lie in (0, 1]");
+  const auto cells = static_cast<std::ptrdiff_t>(eps.size());
+  bool bad = false;
+#pragma omp parallel for schedule(static) reduction(|| : bad)
+  for (std::ptrdiff_t c = 0; c < cells; ++c) bad = bad || !(eps[c] > 0.0 && eps[c] <= 1.0);
+  if (bad) throw std::invalid_argument("set_fluid_fraction: eps must lie in (0, 1]");
   if (!porous_) {
     porous_ = true;
     volume_rate_.assign(eps.size(), 0.0);
     vof_geometry_ = geometry_;
     flux_aperture_ = geometry_.aperture;
   }
-  fraction_next_ = eps;
-  next_aperture_ = porous_aperture(eps);
+  fraction_next_.resize(eps.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t c = 0; c < cells; ++c) fraction_next_[c] = eps[c];
+  porous_aperture(eps, next_aperture_);
 }
 
 void FlowSolver::update_volume_flux() {
@@ -804,18 +816,22 @@ PressureSolver::Stats FlowSolver::project(double dt) {
   // with the solid volume clipped at the smallest eps). The next VOF step moves its volumes
   // at this rate, whatever its dt.
   if (porous_) {
+    const auto cells = static_cast<std::ptrdiff_t>(volume_rate_.size());
+    const double* open = geometry_.open.data();
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t c = 0; c < cells; ++c)
+      volume_rate_[c] = open[c] == 0.0 ? 0.0 : open[c] * fraction_next_[c] - vof_geometry_.open[c];
+    // The sums in cell order (the same bits on any thread count).
     double sum = 0.0, volume = 0.0;
-    for (std::size_t c = 0; c < volume_rate_.size(); ++c) {
-      volume_rate_[c] = 0.0;
-      if (geometry_.open[c] == 0.0) continue;
-      volume_rate_[c] = geometry_.open[c] * fraction_next_[c] - vof_geometry_.open[c];
+    for (std::ptrdiff_t c = 0; c < cells; ++c) {
+      if (open[c] == 0.0) continue;
       sum += volume_rate_[c];
-      volume += geometry_.open[c];
+      volume += open[c];
     }
     const double mean = sum / volume, scale = g.cell_volume() / dt;
-    for (std::size_t c = 0; c < volume_rate_.size(); ++c)
-      if (geometry_.open[c] > 0.0)
-        volume_rate_[c] = (volume_rate_[c] - mean * geometry_.open[c]) * scale;
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t c = 0; c < cells; ++c)
+      if (open[c] > 0.0) volume_rate_[c] = (volume_rate_[c] - mean * open[c]) * scale;
   }
   const auto cell_runs = static_cast<std::ptrdiff_t>(open_rows_.size());
 #pragma omp parallel for schedule(static)
@@ -857,7 +873,15 @@ PressureSolver::Stats FlowSolver::project(double dt) {
       }
     }
   }
-  if (porous_) flux_aperture_ = next_aperture_;
+  if (porous_)
+    for (int d = 0; d < 3; ++d) {
+      const auto faces = static_cast<std::ptrdiff_t>(next_aperture_[d].size());
+      flux_aperture_[d].resize(next_aperture_[d].size());
+      const double* from = next_aperture_[d].data();
+      double* to = flux_aperture_[d].data();
+#pragma omp parallel for schedule(static)
+      for (std::ptrdiff_t f = 0; f < faces; ++f) to[f] = from[f];
+    }
   update_volume_flux();
   return stats;
 }
@@ -873,7 +897,9 @@ FlowStepInfo FlowSolver::step(double dt) {
     if (porous_) {
       open_after_.resize(volume_rate_.size());
       const double step_share = dt / grid_.cell_volume();
-      for (std::size_t c = 0; c < open_after_.size(); ++c)
+      const auto cells = static_cast<std::ptrdiff_t>(open_after_.size());
+#pragma omp parallel for schedule(static)
+      for (std::ptrdiff_t c = 0; c < cells; ++c)
         open_after_[c] = vof_geometry_.open[c] + volume_rate_[c] * step_share;
     }
     const VofStepStats vof = advect_slurry_fraction(

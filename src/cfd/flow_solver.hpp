@@ -230,7 +230,8 @@ class FlowSolver {
   // Apertures times eps_f of the fluxes of the present velocity, and of the next projection.
   const FaceField& flux_aperture() const { return porous_ ? flux_aperture_ : geometry_.aperture; }
   const FaceField& next_aperture() const { return porous_ ? next_aperture_ : geometry_.aperture; }
-  FaceField porous_aperture(const std::vector<double>& eps) const;
+  // The apertures times eps at the faces, into a (threaded).
+  void porous_aperture(const std::vector<double>& eps, FaceField& a) const;
   // The wall's flux balance of each cut cell, sum_f a_f h^2 u_wall(x_f) . n_out (m^3/s), into
   // wall_source_: the divergence the projection gives cut cells, so that the wall's rigid motion
   // is admissible.
