@@ -246,10 +246,12 @@ void FlowSolver::fill_wall_values(FaceField& u) {
       for (int c = 0; c < 8; ++c) image += gf.weight[c] * ud[gf.stencil[c]];
       ud[gf.face] = wall[g] + (image - wall[g]) * gf.factor;
     };
-    for (std::size_t g = 0; g < ghosts_[d].size(); ++g) {
+    // The wall velocities by the threads (each its own), the Gauss-Seidel pass in order.
+    const auto count = static_cast<std::ptrdiff_t>(ghosts_[d].size());
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t g = 0; g < count; ++g)
       wall[g] = wall_.velocity(ghosts_[d][g].wall_point)[d];
-      set(g);
-    }
+    for (std::size_t g = 0; g < ghosts_[d].size(); ++g) set(g);
     for (std::size_t g : ghosts_again_[d]) set(g);
     for (const MirrorFace& m : mirrors_[d]) ud[m.face] = m.source == no_face ? 0.0 : ud[m.source];
   }
