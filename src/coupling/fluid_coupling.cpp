@@ -316,13 +316,32 @@ void FluidCoupling::sample_located(const std::array<const std::vector<double>*, 
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < blocks; ++b) {
     const std::size_t first = b * block, last = std::min(n, first + block);
-    for (std::size_t q = 0; q < N; ++q)
-      for (std::size_t p = first; p < last; ++p) {
+    for (std::size_t q = 0; q < N; ++q) {
+      const double* field = from[q];
+      std::size_t p = first;
+      // Four particles' sums at a time: four chains of additions in flight instead of one
+      // (each particle's sum in the same order as alone).
+      for (; p + 4 <= last; p += 4) {
+        const std::uint32_t* cells = &point_cells_[p * m];
+        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+        for (std::size_t k = 0; k < m; ++k) {
+          s0 += field[cells[k]];
+          s1 += field[cells[m + k]];
+          s2 += field[cells[2 * m + k]];
+          s3 += field[cells[3 * m + k]];
+        }
+        to[q][p] = s0 / static_cast<double>(m);
+        to[q][p + 1] = s1 / static_cast<double>(m);
+        to[q][p + 2] = s2 / static_cast<double>(m);
+        to[q][p + 3] = s3 / static_cast<double>(m);
+      }
+      for (; p < last; ++p) {
         const std::uint32_t* cells = &point_cells_[p * m];
         double sum = 0.0;
-        for (std::size_t k = 0; k < m; ++k) sum += from[q][cells[k]];
+        for (std::size_t k = 0; k < m; ++k) sum += field[cells[k]];
         to[q][p] = sum / static_cast<double>(m);
       }
+    }
   }
 }
 
