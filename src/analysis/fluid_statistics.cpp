@@ -86,6 +86,22 @@ void FluidAverager::start_torque(const FlowSolver& flow) {
   torque_time_ = 0.0;
   gravity_torque_integral_ = 0.0;
   start_angular_momentum_ = last_angular_momentum_ = flow.angular_momentum_z();
+  wall_torque_integral_.clear();
+  wall_torque_time_ = 0.0;
+}
+
+void FluidAverager::add_wall_torque(const std::vector<double>& by_part, double dt) {
+  if (!torque_started_) return;
+  wall_torque_integral_.resize(by_part.size(), 0.0);
+  for (std::size_t p = 0; p < by_part.size(); ++p) wall_torque_integral_[p] += by_part[p] * dt;
+  wall_torque_time_ += dt;
+}
+
+std::vector<double> FluidAverager::mean_wall_torque() const {
+  std::vector<double> mean;
+  if (!(wall_torque_time_ > 0.0)) return mean;
+  for (double integral : wall_torque_integral_) mean.push_back(integral / wall_torque_time_);
+  return mean;
 }
 
 void FluidAverager::add_torque(const FlowSolver& flow, double dt, double other_torque_z) {
@@ -133,6 +149,8 @@ void FluidAverager::save(std::ostream& out) const {
   write_value(out, start_angular_momentum_);
   write_value(out, last_angular_momentum_);
   write_value(out, gravity_torque_integral_);
+  write_vector(out, wall_torque_integral_);
+  write_value(out, wall_torque_time_);
 }
 
 void FluidAverager::load(std::istream& in) {
@@ -148,6 +166,8 @@ void FluidAverager::load(std::istream& in) {
   start_angular_momentum_ = read_value<double>(in);
   last_angular_momentum_ = read_value<double>(in);
   gravity_torque_integral_ = read_value<double>(in);
+  read_vector(in, wall_torque_integral_);
+  wall_torque_time_ = read_value<double>(in);
 }
 
 std::vector<FluidProfilePoint> fluid_tangential_profile(const FluidAverager& a,

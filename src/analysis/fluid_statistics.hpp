@@ -37,6 +37,11 @@ class FluidAverager {
   Vec3 slurry_centre_of_mass() const;
   // Drive torque on the fluid (N m), time-averaged: dL/dt minus the torque of gravity.
   std::optional<double> drive_torque() const;
+  // The fluid's torque on each wall part (FluidWallTorque::torque, pressure and shear added), N m:
+  // call after each step in the torque window (after add_torque), with its dt.
+  void add_wall_torque(const std::vector<double>& by_part, double dt);
+  // Its time average per part over the window; empty before the window.
+  std::vector<double> mean_wall_torque() const;
 
   void save(std::ostream& out) const;
   void load(std::istream& in);
@@ -51,6 +56,8 @@ class FluidAverager {
   bool torque_started_ = false;
   double torque_time_ = 0.0, start_angular_momentum_ = 0.0, last_angular_momentum_ = 0.0,
          gravity_torque_integral_ = 0.0;
+  std::vector<double> wall_torque_integral_;  // N m s per wall part
+  double wall_torque_time_ = 0.0;
   struct Column {  // one sample's sums along z of an (i, j) column of fluid cells
     double weight = 0.0, slurry = 0.0, slurry_z = 0.0, momentum_x = 0.0, momentum_y = 0.0;
   };

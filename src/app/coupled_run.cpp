@@ -55,6 +55,8 @@ CoupledFluid::CoupledFluid(const Case& c, DemSolver& dem)
     : config(c),
       solver(dem, c.mill, fluid_properties(c), flow_options(c), coupled_settings(c),
              c.particles.diameter),
+      parts(solver.fluid_mill(), dem.liners(), c.fluid.frame == "mill"),
+      wall_torque(solver.flow(), solver.embedded_wall(), parts),
       averager(c.mill.radius, c.average.cell_size) {
   if (dem.particles().size() == 0) return;  // a restart: the checkpoint fills in the state
   // The slurry fills the voids of the charge as inserted, then a pool: its volume is
@@ -71,8 +73,10 @@ void CoupledFluid::after_fluid_step(double dt, bool averaging) {
   // reaction on the fluid is minus what the fluid does to them.
   if (!averager.torque_started())
     averager.start_torque(flow);
-  else
+  else {
     averager.add_torque(flow, dt, -(x.drag_torque_z + x.pressure_torque_z));
+    averager.add_wall_torque(wall_torque.torque(flow).by_part(), dt);
+  }
 }
 
 void CoupledFluid::write_frame(const std::filesystem::path& dir) {
@@ -161,6 +165,7 @@ void CoupledFluid::add_summary(nlohmann::json& j, double segment_wall_time) cons
   j["definitions"]["momentum_exchange_error_rel_max"] =
       "max over fluid steps of |sum of drag on particles + sum of drag sources on the fluid| / "
       "(|sum drag| + |sum source|)";
+  add_fluid_part_torque(j, parts, averager.mean_wall_torque(), config.mill.angular_velocity);
 }
 
 // The layout of the checkpoints written before the coupled step moved to src/coupling: the

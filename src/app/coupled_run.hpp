@@ -10,6 +10,7 @@
 
 #include "analysis/fluid_statistics.hpp"
 #include "app/run_support.hpp"
+#include "cfd/wall_torque.hpp"
 #include "core/case.hpp"
 #include "coupling/coupled_solver.hpp"
 #include "dem/dem_solver.hpp"
@@ -19,6 +20,8 @@ namespace millsim {
 struct CoupledFluid {
   Case config;
   CoupledSolver solver;
+  MillParts parts;              // shell, end plates, lifters, each liner
+  FluidWallTorque wall_torque;  // the fluid's torque on each of them
   FluidAverager averager;
   FrameList fluid_frames;
 

@@ -30,10 +30,12 @@ namespace millsim {
 
 namespace {
 
-// "MILLCKP3": the format since the wear sums (2026-12-22); "MILLCKP2" (the liners' torques,
-// 2026-12-18) and "MILLCKP1" (every earlier layout) cannot be read by this version.
-constexpr std::uint64_t checkpoint_magic = 0x33504b434c4c494dull;
-constexpr std::uint64_t older_checkpoint_magics[] = {0x31504b434c4c494dull, 0x32504b434c4c494dull};
+// "MILLCKP4": the format since the fluid's torque by wall part (2026-12-22); "MILLCKP3" (the
+// wear sums, 2026-12-22), "MILLCKP2" (the liners' torques, 2026-12-18) and "MILLCKP1" (every
+// earlier layout) cannot be read by this version.
+constexpr std::uint64_t checkpoint_magic = 0x34504b434c4c494dull;
+constexpr std::uint64_t older_checkpoint_magics[] = {0x31504b434c4c494dull, 0x32504b434c4c494dull,
+                                                     0x33504b434c4c494dull};
 
 // When things happen, in DEM step counts (exact and identical after a restart).
 struct Schedule {
@@ -147,11 +149,11 @@ void load_checkpoint(RunState& r) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path.string() + ": no checkpoint to resume from");
   const auto magic = read_value<std::uint64_t>(in);
-  for (int format = 1; format <= 2; ++format)
+  for (int format = 1; format <= 3; ++format)
     if (magic == older_checkpoint_magics[format - 1])
       throw std::runtime_error(path.string() + ": written by an older millsim (checkpoint format " +
                                std::to_string(format) +
-                               "; this version reads format 3): run the case again from the start");
+                               "; this version reads format 4): run the case again from the start");
   if (magic != checkpoint_magic)
     throw std::runtime_error(path.string() + ": not a millsim checkpoint");
   if (read_value<std::uint64_t>(in) != case_hash(r.config))

@@ -14,6 +14,7 @@
 #include "app/run_support.hpp"
 #include "app/time_loop.hpp"
 #include "cfd/flow_solver.hpp"
+#include "cfd/wall_torque.hpp"
 #include "core/binary_io.hpp"
 #include "io/output_files.hpp"
 #include "io/vtk_writer.hpp"
@@ -92,9 +93,49 @@ std::string fluid_digest(const FlowSolver& flow) {
   return hex_digest(h);
 }
 
+void add_fluid_part_torque(nlohmann::json& j, const MillParts& parts,
+                           const std::vector<double>& mean_wall_torque, double angular_velocity) {
+  const bool averaged = static_cast<int>(mean_wall_torque.size()) == parts.count();
+  nlohmann::json torque = nlohmann::json::object(), power = nlohmann::json::object();
+  nlohmann::json liner_torque = nlohmann::json::object(), liner_power = nlohmann::json::object();
+  double sum = 0.0;
+  for (int p = 0; p < parts.count(); ++p) {
+    // The drive's torque for the part is minus the fluid's torque on it.
+    const double drive = averaged ? -mean_wall_torque[static_cast<std::size_t>(p)] : 0.0;
+    sum += drive;
+    const nlohmann::json t = averaged ? nlohmann::json(drive) : nlohmann::json(nullptr);
+    const nlohmann::json w =
+        averaged ? nlohmann::json(drive * angular_velocity) : nlohmann::json(nullptr);
+    // Each liner by its part name, apart from the analytic parts (a liner may be "lifters").
+    nlohmann::json& into_torque = p < MillParts::first_liner ? torque : liner_torque;
+    nlohmann::json& into_power = p < MillParts::first_liner ? power : liner_power;
+    into_torque[parts.name(p)] = t;
+    into_power[parts.name(p)] = w;
+  }
+  j["torque_fluid_by_part_Nm"] = torque;
+  j["power_fluid_by_part_W"] = power;
+  j["torque_fluid_by_liner_Nm"] = liner_torque;
+  j["power_fluid_by_liner_W"] = liner_power;
+  j["torque_fluid_parts_sum_Nm"] = averaged ? nlohmann::json(sum) : nlohmann::json(nullptr);
+  nlohmann::json& d = j["definitions"];
+  d["torque_fluid_by_part_Nm"] =
+      "time-averaged torque the drive supplies against the fluid at each analytic wall part "
+      "(shell, end_plates, lifters): minus the fluid's pressure and wall shear integrated over "
+      "the part's cut-cell wall patches, moment about +z (docs/fluid.md, \"The torque on each "
+      "wall part\")";
+  d["torque_fluid_by_liner_Nm"] = "the same for each [[mill.liner]], by its part name";
+  d["power_fluid_by_part_W"] = "torque_fluid_by_part_Nm times mill_speed_rad_s";
+  d["power_fluid_by_liner_W"] = "torque_fluid_by_liner_Nm times mill_speed_rad_s";
+  d["torque_fluid_parts_sum_Nm"] =
+      "sum of torque_fluid_by_part_Nm and torque_fluid_by_liner_Nm: the wall integral's drive "
+      "torque on the fluid, to compare with the angular-momentum balance's (the fluid's share "
+      "of torque_Nm; docs/validation.md gives the measured difference)";
+}
+
 namespace {
 
-constexpr std::uint64_t fluid_checkpoint_magic = 0x32554c464c4c494dull;  // "MILLFLU2"
+// "MILLFLU3": the format since the torque by wall part (2026-12-22); "MILLFLU2" before it.
+constexpr std::uint64_t fluid_checkpoint_magic = 0x33554c464c4c494dull;  // "MILLFLU3"
 
 // What set the fluid step, counted per step for the summary's fluid_step_limits: the solver's
 // limits (FlowSolver::stable_step, in StepLimit's order), then the next output or phase time.
@@ -119,6 +160,8 @@ struct FluidRunState {
   std::vector<Liner> liners;        // [[mill.liner]], fixed in the mill frame
   std::unique_ptr<WallShape> wall;  // at rest in the mill frame, turning in the lab
   FlowSolver flow;
+  MillParts parts;              // shell, end plates, lifters, each liner
+  FluidWallTorque wall_torque;  // the fluid's torque on each of them
   FluidAverager averager;
   double initial_slurry_volume = 0.0;
   double max_step_volume_error = 0.0;  // relative, largest single-step change
@@ -136,6 +179,8 @@ struct FluidRunState {
         liners(load_liners(c)),
         wall(make_wall(c, mill, liners)),
         flow(grid_around(*wall, c.fluid.cell_size), *wall, fluid_properties(c), flow_options(c)),
+        parts(mill, liners, c.fluid.frame == "mill"),
+        wall_torque(flow, *wall, parts),
         averager(c.mill.radius, c.average.cell_size) {}
 };
 
@@ -287,6 +332,7 @@ void write_summary(const FluidRunState& r, double wall_time) {
        "steps per limit that set the step: courant (face velocity), vof_cell_courant, viscous "
        "and turbulence (explicit diffusion), capillary, max_step, event (an output or phase "
        "time)"}};
+  add_fluid_part_torque(j, r.parts, r.averager.mean_wall_torque(), c.mill.angular_velocity);
   write_text_atomic((r.dir / "summary.json").string(), j.dump(2) + "\n");
 }
 
@@ -388,6 +434,7 @@ class FluidLoop final : public TimeLoopModel {
     if (t0 >= c.average.start * (1.0 - 1e-12)) {
       r_.averager.sample(f, dt);
       r_.averager.add_torque(f, dt);
+      r_.averager.add_wall_torque(r_.wall_torque.torque(f).by_part(), dt);
     }
     if (reached(t, c.average.start, end())) r_.averager.start_torque(f);
     if (on_multiple(t, c.output.every, end())) write_frame(r_);

@@ -90,6 +90,8 @@ class CoupledSolver {
   const TurningSchedule& turning() const { return settings_.turning; }
   const DemSolver& dem() const { return dem_; }
   const Mill& fluid_mill() const { return mill_; }
+  // The fluid's embedded wall (its signed distance and rigid motion).
+  const WallShape& embedded_wall() const { return *wall_; }
   // The fluid's frame as the particles see it now (the lab, or the DEM mill's angle and rate).
   FrameMotion frame() const;
   const FlowSolver& flow() const { return flow_; }

@@ -245,7 +245,7 @@ TEST(CliLiner, DemRunsTheQuickLinerCaseAndResumes) {
   std::ofstream(state, std::ios::binary) << bytes;
   const Result old = run("resume " + b.string() + " --quiet");
   EXPECT_EQ(old.code, 2) << old.output;
-  EXPECT_NE(old.output.find("checkpoint format 2; this version reads format 3"), std::string::npos)
+  EXPECT_NE(old.output.find("checkpoint format 2; this version reads format 4"), std::string::npos)
       << old.output;
   EXPECT_EQ(std::count(old.output.begin(), old.output.end(), '\n'), 1) << old.output;
 }
