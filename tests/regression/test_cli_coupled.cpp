@@ -241,6 +241,13 @@ TEST(CliCoupled, TwoWayAndOneWayRunWithAnStlLiner) {
     expect_exact_exchange(sm);
     EXPECT_EQ(sm["model"], model);
     EXPECT_TRUE(sm["torque_by_liner_Nm"].contains("lifters")) << sm.dump();
+    // The fluid's torque on the same parts, by the same names (docs/fluid.md, "The torque on
+    // each wall part"): the liner's bars apart from the analytic parts, and pushing the slurry.
+    ASSERT_TRUE(sm["torque_fluid_by_liner_Nm"].contains("lifters")) << sm.dump();
+    for (const char* part : {"shell", "end_plates", "lifters"})
+      EXPECT_TRUE(sm["torque_fluid_by_part_Nm"].contains(part)) << part;
+    EXPECT_EQ(sm["torque_fluid_by_part_Nm"]["lifters"], 0.0) << "no analytic bars in this case";
+    EXPECT_GT(static_cast<double>(sm["torque_fluid_by_liner_Nm"]["lifters"]), 0.0);
   }
 }
 

@@ -124,6 +124,13 @@ TEST(CliFluid, LifterMillRunsInTheMillFrameAndResumes) {
   const auto sb = summary(b);
   EXPECT_EQ(sa["state_digest"], sb["state_digest"]) << "resumed run differs from uninterrupted";
   EXPECT_EQ(sa["power_W"], sb["power_W"]);
+  // The torque by wall part: named as the DEM's, the bars carrying the drive's torque, and its
+  // window's sums carried through the checkpoint.
+  for (const char* part : {"shell", "end_plates", "lifters"})
+    EXPECT_TRUE(sa["torque_fluid_by_part_Nm"].contains(part)) << part;
+  EXPECT_GT(static_cast<double>(sa["torque_fluid_by_part_Nm"]["lifters"]), 0.0);
+  EXPECT_EQ(sa["torque_fluid_by_part_Nm"], sb["torque_fluid_by_part_Nm"]);
+  EXPECT_EQ(sa["torque_fluid_parts_sum_Nm"], sb["torque_fluid_parts_sum_Nm"]);
   for (const char* f : {"fields/transverse.csv", "profiles/free_surface.csv"})
     EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
 }
