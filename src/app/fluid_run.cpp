@@ -120,9 +120,9 @@ void add_fluid_part_torque(nlohmann::json& j, const MillParts& parts,
   nlohmann::json& d = j["definitions"];
   d["torque_fluid_by_part_Nm"] =
       "time-averaged torque the drive supplies against the fluid at each analytic wall part "
-      "(shell, end_plates, lifters): minus the fluid's pressure and wall shear integrated over "
-      "the part's cut-cell wall patches, moment about +z (docs/fluid.md, \"The torque on each "
-      "wall part\")";
+      "(shell, end_plates, lifters): minus the fluid's torque about +z on the part, from the "
+      "pressure on its cut cells' walls and the viscous and advective momentum the solver's "
+      "wall treatment exchanges there (docs/fluid.md, \"The torque on each wall part\")";
   d["torque_fluid_by_liner_Nm"] = "the same for each [[mill.liner]], by its part name";
   d["power_fluid_by_part_W"] = "torque_fluid_by_part_Nm times mill_speed_rad_s";
   d["power_fluid_by_liner_W"] = "torque_fluid_by_liner_Nm times mill_speed_rad_s";

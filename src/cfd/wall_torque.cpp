@@ -83,13 +83,13 @@ int WallParts::nearest(const Vec3& point) const {
 
 double WallTorques::total() const {
   double t = 0.0;
-  for (std::size_t p = 0; p < pressure.size(); ++p) t += pressure[p] + shear[p];
+  for (std::size_t p = 0; p < pressure.size(); ++p) t += pressure[p] + shear[p] + advection[p];
   return t;
 }
 
 std::vector<double> WallTorques::by_part() const {
   std::vector<double> sum(pressure.size());
-  for (std::size_t p = 0; p < pressure.size(); ++p) sum[p] = pressure[p] + shear[p];
+  for (std::size_t p = 0; p < pressure.size(); ++p) sum[p] = pressure[p] + shear[p] + advection[p];
   return sum;
 }
 
@@ -260,7 +260,8 @@ WallTorques FluidWallTorque::torque(const FlowSolver& flow) const {
   const FluidGrid& g = flow.grid();
   const FluidProperties& fluid = flow.fluid();
   const std::size_t parts = static_cast<std::size_t>(parts_.count());
-  WallTorques t{std::vector<double>(parts, 0.0), std::vector<double>(parts, 0.0)};
+  WallTorques t{std::vector<double>(parts, 0.0), std::vector<double>(parts, 0.0),
+                std::vector<double>(parts, 0.0)};
   std::vector<double> pressure;
   flow.pressure(pressure);
   const std::vector<double>& alpha = flow.slurry_fraction();
@@ -305,8 +306,10 @@ WallTorques FluidWallTorque::torque(const FlowSolver& flow) const {
     const std::size_t cell_hi = g.cell(ijk[0], ijk[1], ijk[2]);
     const std::size_t se = face_step(g, d, e);
     const std::size_t nb = side.sign > 0 ? f + se : f - se;
-    double stress;  // mu (du_d/dx_e + du_e/dx_d) h on that side, Pa m
+    double stress;     // mu (du_d/dx_e + du_e/dx_d) h on that side, Pa m
+    double transport;  // the predictor's transport velocity on that side
     if (e == d) {
+      transport = 0.5 * (u[d][f] + u[d][nb]);
       const std::size_t cell = side.sign > 0 ? cell_hi : cell_hi - cell_stride(g, d);
       stress = 2.0 * viscosity[cell] * (side.sign > 0 ? u[d][nb] - u[d][f] : u[d][f] - u[d][nb]);
     } else {
@@ -322,9 +325,24 @@ WallTorques FluidWallTorque::torque(const FlowSolver& flow) const {
                                             viscosity[corner - b], viscosity[corner - a - b]);
       const double along = side.sign > 0 ? u[d][nb] - u[d][f] : u[d][f] - u[d][nb];
       stress = mu_edge * (along + (u[e][fe_hi] - u[e][fe_lo]));
+      transport = 0.5 * (u[e][fe_hi] + u[e][fe_lo]);
     }
     Vec3 force;  // of the wall on the fluid, N
     force[d] = side.sign * stress * h;
+    {
+      // The advective flux the predictor takes through that side, u_s (u_d)_upwind - u_f u_s
+      // (its form div(u u_d) - u_d div(u)), times rho_f h^2: the momentum the ghost values
+      // carry across the wall in the discrete equation.
+      const double upwind = side.sign > 0
+                                ? upwind_limited_value(transport, u[d][f - se], u[d][f],
+                                                       u[d][f + se], u[d][f + 2 * se])
+                                : upwind_limited_value(transport, u[d][f - 2 * se], u[d][f - se],
+                                                       u[d][f], u[d][f + se]);
+      const double rho_face = 0.5 * (density[cell_hi] + density[cell_hi - cell_stride(g, d)]);
+      Vec3 carried;
+      carried[d] = -side.sign * rho_face * h * h * (transport * upwind - u[d][f] * transport);
+      t.advection[static_cast<std::size_t>(side.part)] -= torque_z(side.centre, carried);
+    }
     t.shear[static_cast<std::size_t>(side.part)] -= torque_z(side.centre, force);
   }
   return t;

@@ -1,8 +1,10 @@
-// The fluid's torque on each part of the mill's walls (issue 15): the traction p n + tau_w
-// integrated over the wall patch of every cut cell, moment about the mill axis, each patch given
-// to the part whose surface is nearest (docs/fluid.md, "The torque on each wall part"). A
-// diagnostic: it reads the solver's state and changes nothing. Its sum over the parts is the
-// angular-momentum balance's wall torque up to the discretisation (FluidAverager::drive_torque).
+// The fluid's torque on each part of the mill's walls (issue 15): the pressure on the wall of
+// every cut cell, and the viscous and advective momentum fluxes that the momentum predictor
+// takes across the sides of its control volumes towards ghost faces (its wall treatment), each
+// moment about the mill axis and given to the part whose surface is nearest (docs/fluid.md,
+// "The torque on each wall part"). A diagnostic: it reads the solver's state and changes
+// nothing. Its sum over the parts approximates the angular-momentum balance's wall torque
+// (FluidAverager::drive_torque); docs/validation.md section 12c gives the difference.
 #pragma once
 
 #include <cstddef>
@@ -56,15 +58,17 @@ class MillParts final : public WallParts {
   std::vector<std::string> names_;
 };
 
-// The torque (N m, about +z) of the fluid on each part, split into the pressure's and the
-// shear's; index by WallParts.
+// The torque (N m, about +z) of the fluid on each part.
 struct WallTorques {
-  std::vector<double> pressure, shear;
+  // The pressure on the cut cells' walls, the viscous stress (shear) and the advective momentum
+  // flux the momentum predictor exchanges with the ghost faces; index by WallParts.
+  std::vector<double> pressure, shear, advection;
   double part(int p) const {
-    return pressure[static_cast<std::size_t>(p)] + shear[static_cast<std::size_t>(p)];
+    const auto i = static_cast<std::size_t>(p);
+    return pressure[i] + shear[i] + advection[i];
   }
   double total() const;
-  std::vector<double> by_part() const;  // pressure + shear of each part
+  std::vector<double> by_part() const;  // the three added, per part
 };
 
 class FluidWallTorque {
@@ -73,8 +77,9 @@ class FluidWallTorque {
   // rest in the solver's frame, or axisymmetric). A cell that two or three parts cross (a bar
   // on the shell, the shell at an end plate) has its patch split into one piece per part:
   // S_c = sum_p c_p N_p by least squares on the parts' own normals N_p, the remainder to the
-  // nearest part. The shear comes from the sides of the active faces' control volumes towards
-  // faces that are not predicted, each given to the part of that face's wall point. `wall` is
+  // nearest part. The shear and advection come from the sides of the active faces' control
+  // volumes towards faces that are not predicted, each given to the part of that face's wall
+  // point. `wall` is
   // the solver's wall (its signed distance and normal). Keeps a reference to the parts.
   FluidWallTorque(const FlowSolver& flow, const WallShape& wall, const WallParts& parts);
 
@@ -98,7 +103,7 @@ class FluidWallTorque {
   std::vector<Patch> patches_;
   // A side of an active face's control volume whose neighbour along `side_axis` (a face of the
   // same direction) is not predicted (a ghost, a wall or a mirror face): the predictor's viscous
-  // stress there is the wall's shear on the fluid.
+  // stress and advective flux there are the wall's on the fluid.
   struct WallSide {
     std::size_t face = 0;  // the active face
     int direction = 0;     // of its velocity component

@@ -79,7 +79,7 @@ TEST(FlowWallTorque, TaylorCouetteTorqueOnEachCylinder) {
     EXPECT_LT(std::abs(e), 0.04) << "exact " << fine.exact << " N m (12 cells)";
 }
 
-// A lifter mill (the quick slice's: R = 0.15 m, L = 0.05 m, 8 bars of 15 mm, h = 7.5 mm), 15 %
+// A lifter mill (the quick slice's: R = 0.15 m, L = 0.05 m, 8 bars of 15 mm, h = 5 mm), 15 %
 // slurry (1280 kg/m3, 1.2 mPa s) under air, in the mill frame, started at 4.852 rad/s from
 // rest. Over a window after the start the sum of the wall parts' torques must equal the
 // angular-momentum balance's drive torque; the bars must carry most of it.
@@ -100,7 +100,7 @@ TEST(FlowWallTorque, PartsSumToTheAngularMomentumBalanceInALifterMill) {
   fluid.slurry_viscosity = 1.2e-3;
   FlowOptions options;
   options.rotating_frame = true;
-  FlowSolver flow(grid_around(wall, 0.0075), wall, fluid, options);
+  FlowSolver flow(grid_around(wall, 0.005), wall, fluid, options);
   const double free_volume =
       (std::numbers::pi * spec.radius * spec.radius - mill.lifter_area()) * spec.length;
   flow.fill_volume(0.15 * free_volume);
@@ -127,11 +127,11 @@ TEST(FlowWallTorque, PartsSumToTheAngularMomentumBalanceInALifterMill) {
       "[ measured ] lifter mill, 0.1-0.3 s: balance %.5f N m, parts' sum %.5f N m (%+.2f %%): "
       "shell %.5f, end plates %.5f, lifters %.5f\n",
       balance, sum, 100.0 * (sum / balance - 1.0), shell, ends, bars);
-  // Reference: the angular-momentum balance. Measured -18.2 % here (h = 7.5 mm), -15.1 % at
-  // 5 mm and -13.0 % at 3.75 mm (docs/validation.md section 12c): the wall integral misses
-  // what the ghost-point wall adds to the momentum of the cut cells besides a traction, and
-  // converges slowly. Tolerance 25 %: a sign, factor or attribution error fails.
-  EXPECT_NEAR(sum, balance, 0.25 * std::abs(balance));
+  // Reference: the angular-momentum balance. Measured -1.9 % here (h = 5 mm), -5.7 % at 7.5 mm
+  // and -0.7 % at 3.75 mm (docs/validation.md section 12c); tolerance 5 %. Without the
+  // predictor's advective flux at the ghost sides it was -15 %, with the pressure at the cell
+  // centres instead of the wall points -18 %: both fail.
+  EXPECT_NEAR(sum, balance, 0.05 * std::abs(balance));
   EXPECT_GT(bars, 0.5 * sum) << "the bars' faces carry most of the drive torque";
 }
 
