@@ -45,6 +45,9 @@ void expect_resume_bit_identical(const std::string& args, const fs::path& stoppe
   EXPECT_EQ(sr["state_digest"], uninterrupted["state_digest"]);
   EXPECT_EQ(sr["fluid_state_digest"], uninterrupted["fluid_state_digest"]);
   EXPECT_EQ(sr["torque_Nm"], uninterrupted["torque_Nm"]);
+  // The fluid's torque by wall part: its window's sums travel in the checkpoint.
+  EXPECT_EQ(sr["torque_fluid_by_part_Nm"], uninterrupted["torque_fluid_by_part_Nm"]);
+  EXPECT_EQ(sr["torque_fluid_by_liner_Nm"], uninterrupted["torque_fluid_by_liner_Nm"]);
 }
 
 // Reference: README.md, "One-way: the balls move the fluid, the fluid does not act on the balls
