@@ -37,7 +37,7 @@ class FluidAverager {
   Vec3 slurry_centre_of_mass() const;
   // Drive torque on the fluid (N m), time-averaged: dL/dt minus the torque of gravity.
   std::optional<double> drive_torque() const;
-  // The fluid's torque on each wall part (FluidWallTorque::torque, pressure and shear added), N m:
+  // The fluid's torque on each wall part (WallTorques::by_part), N m:
   // call after each step in the torque window (after add_torque), with its dt.
   void add_wall_torque(const std::vector<double>& by_part, double dt);
   // Its time average per part over the window; empty before the window.
