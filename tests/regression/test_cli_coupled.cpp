@@ -4,6 +4,8 @@
 // one.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -43,6 +45,9 @@ void expect_resume_bit_identical(const std::string& args, const fs::path& stoppe
   EXPECT_EQ(sr["state_digest"], uninterrupted["state_digest"]);
   EXPECT_EQ(sr["fluid_state_digest"], uninterrupted["fluid_state_digest"]);
   EXPECT_EQ(sr["torque_Nm"], uninterrupted["torque_Nm"]);
+  // The fluid's torque by wall part: its window's sums travel in the checkpoint.
+  EXPECT_EQ(sr["torque_fluid_by_part_Nm"], uninterrupted["torque_fluid_by_part_Nm"]);
+  EXPECT_EQ(sr["torque_fluid_by_liner_Nm"], uninterrupted["torque_fluid_by_liner_Nm"]);
 }
 
 // Reference: README.md, "One-way: the balls move the fluid, the fluid does not act on the balls
@@ -241,6 +246,14 @@ TEST(CliCoupled, TwoWayAndOneWayRunWithAnStlLiner) {
     expect_exact_exchange(sm);
     EXPECT_EQ(sm["model"], model);
     EXPECT_TRUE(sm["torque_by_liner_Nm"].contains("lifters")) << sm.dump();
+    // The fluid's torque on the same parts, by the same names (docs/fluid.md, "The torque on
+    // each wall part"): the liner's bars apart from the analytic parts. (Its sign is not fixed
+    // in this short window: the charge can drive the slurry onto the bars.)
+    ASSERT_TRUE(sm["torque_fluid_by_liner_Nm"].contains("lifters")) << sm.dump();
+    for (const char* part : {"shell", "end_plates", "lifters"})
+      EXPECT_TRUE(sm["torque_fluid_by_part_Nm"].contains(part)) << part;
+    EXPECT_EQ(sm["torque_fluid_by_part_Nm"]["lifters"], 0.0) << "no analytic bars in this case";
+    EXPECT_TRUE(std::isfinite(static_cast<double>(sm["torque_fluid_by_liner_Nm"]["lifters"])));
   }
 }
 
