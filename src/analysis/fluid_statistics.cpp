@@ -39,7 +39,7 @@ void FluidAverager::sample(const FlowSolver& flow, double dt) {
       for (int i = 0; i < g.nx; ++i) {
         const std::size_t c = g.cell(i, j, k);
         if (open[c] == 0.0) continue;
-        const Vec3 u = flow.cell_velocity(c);  // the solver's frame
+        const Vec3 u = flow.cell_velocity(i, j, k);  // the solver's frame
         const double a = std::clamp(alpha[c], 0.0, 1.0);
         const double w = open[c] * volume_dt;
         Column& s = column_[static_cast<std::size_t>(j) * nx + i];

@@ -369,9 +369,12 @@ class FluidLoop final : public TimeLoopModel {
     if (!(dt > 0.0) || !std::isfinite(dt))
       throw std::runtime_error("the fluid step collapsed (dt = " + std::to_string(dt) +
                                " s at t = " + std::to_string(t0) + " s)");
-    const double volume_before = f.slurry_volume();
+    // Only the step changes the slurry fraction: the volume after the last step is this one's
+    // volume before (the same sum of the same values).
+    const double volume_before = slurry_volume_ ? *slurry_volume_ : f.slurry_volume();
     const FlowStepInfo info = f.step(dt);
     const double volume_after = f.slurry_volume();
+    slurry_volume_ = volume_after;
     if (!std::isfinite(volume_after) || !std::isfinite(f.max_speed()))
       throw std::runtime_error("the fluid state is not finite at t = " + std::to_string(f.time()) +
                                " s");
@@ -430,7 +433,8 @@ class FluidLoop final : public TimeLoopModel {
   double end() const { return r_.config.time.end; }
 
   FluidRunState& r_;
-  double last_dt_ = 0.0;  // of the last step, for the progress line
+  double last_dt_ = 0.0;                 // of the last step, for the progress line
+  std::optional<double> slurry_volume_;  // after the last step of this segment
 };
 
 int advance(FluidRunState& r, std::optional<double> stop_at, bool quiet) {

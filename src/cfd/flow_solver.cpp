@@ -1039,15 +1039,8 @@ double FlowSolver::open_volume() const {
 }
 
 Vec3 FlowSolver::cell_velocity(std::size_t c) const {
-  const FluidGrid& g = grid_;
-  const auto [i, j, k] = g.cell_indices(c);
-  Vec3 v;
-  for (int d = 0; d < 3; ++d) {
-    const std::size_t f = g.face(d, i, j, k);
-    const std::size_t f_hi = f + face_stride(g, d);
-    v[d] = 0.5 * (velocity_[d][f] + velocity_[d][f_hi]);
-  }
-  return v;
+  const auto [i, j, k] = grid_.cell_indices(c);
+  return cell_velocity(i, j, k);
 }
 
 double FlowSolver::fluid_mass() const {
@@ -1060,8 +1053,8 @@ double FlowSolver::fluid_mass() const {
 double FlowSolver::angular_momentum_z() const {
   const std::vector<double>& open = fluid_open();
   double l = 0.0;
-  for_each_open_cell([&](std::size_t c, const Vec3& x) {
-    const Vec3 v = cell_velocity(c);
+  for_each_open_cell([&](std::size_t c, int i, int j, int k, const Vec3& x) {
+    const Vec3 v = cell_velocity(i, j, k);
     l += density_[c] * open[c] * (x.x * v.y - x.y * v.x + frame_rate_ * (x.x * x.x + x.y * x.y));
   });
   return l * grid_.cell_volume();
@@ -1071,15 +1064,16 @@ double FlowSolver::gravity_torque_z() const {
   const std::vector<double>& open = fluid_open();
   double t = 0.0;
   const Vec3 gravity = frame_gravity();
-  for_each_open_cell(
-      [&](std::size_t c, const Vec3& x) { t += density_[c] * open[c] * cross(x, gravity).z; });
+  for_each_open_cell([&](std::size_t c, int, int, int, const Vec3& x) {
+    t += density_[c] * open[c] * cross(x, gravity).z;
+  });
   return t * grid_.cell_volume();
 }
 
 std::vector<double> FlowSolver::pressure() const {
   std::vector<double> p(grid_.cell_count(), 0.0);
   const Vec3 gravity = frame_gravity_at(body_angle_);
-  for_each_open_cell([&](std::size_t c, const Vec3& x) {
+  for_each_open_cell([&](std::size_t c, int, int, int, const Vec3& x) {
     p[c] = pressure_rgh_[c] + density_[c] * body_potential(x, gravity);
   });
   return p;

@@ -158,6 +158,15 @@ class FlowSolver {
   const std::vector<double>& reduced_pressure() const { return pressure_rgh_; }
   const std::vector<double>& density() const { return density_; }
   Vec3 cell_velocity(std::size_t cell) const;  // mean of the face velocities of the cell
+  // The same for the cell (i, j, k), without the division of a flat index into (i, j, k).
+  Vec3 cell_velocity(int i, int j, int k) const {
+    Vec3 v;
+    for (int d = 0; d < 3; ++d) {
+      const std::size_t f = grid_.face(d, i, j, k);
+      v[d] = 0.5 * (velocity_[d][f] + velocity_[d][f + face_stride(grid_, d)]);
+    }
+    return v;
+  }
 
   double slurry_volume() const;
   double open_volume() const;
@@ -210,12 +219,17 @@ class FlowSolver {
     int count = 0;
   };
 
-  // fn(cell, centre) for every open cell, in index order.
+  // fn(cell, i, j, k, centre) for every open cell, in index order.
   template <typename Fn>
   void for_each_open_cell(Fn fn) const {
     const FluidGrid& g = grid_;
-    for (const RowRun& run : open_rows_)
-      for (std::size_t c = run.begin; c < run.end; ++c) fn(c, g.cell_centre(c));
+    for (const RowRun& run : open_rows_) {
+      const std::size_t row_start = g.cell(0, run.j, run.k);
+      for (std::size_t c = run.begin; c < run.end; ++c) {
+        const int i = static_cast<int>(c - row_start);
+        fn(c, i, run.j, run.k, g.cell_centre(i, run.j, run.k));
+      }
+    }
   }
   void classify_faces();
   void find_cut_cells();

@@ -155,6 +155,8 @@ struct OutflowPeak {
 // Compensated (Neumaier) sum: the error does not grow with the number of terms.
 struct CompensatedSum {
   double sum = 0.0, correction = 0.0;
+  // Adding 0 (either sign) leaves sum and correction as they are (neither is ever -0), so the
+  // sums below skip the zero terms of the cells without slurry.
   void add(double x) {
     const double t = sum + x;
     correction += std::abs(sum) >= std::abs(x) ? (sum - t) + x : (x - t) + sum;
@@ -219,7 +221,8 @@ OutflowPeak scan_cells(const FluidGrid& grid, const OpenGeometry& geometry,
       if (!alpha || !inner || i < margin || i >= nx - margin) continue;
       const double* alpha_of = alpha->data();
       const double a = alpha_of[c];
-      row_volume[static_cast<std::size_t>(row)].add(a * open);
+      const double slurry = a * open;
+      if (slurry != 0.0) row_volume[static_cast<std::size_t>(row)].add(slurry);
       bool seed = a > 0.0 && a < 1.0;
       // A neighbour of another alpha makes a seed if its face joins the two cells; the faces'
       // apertures are read only for such neighbours (rare away from the interface).
@@ -695,7 +698,10 @@ double slurry_volume(const FluidGrid& grid, const OpenGeometry& geometry,
     CompensatedSum& sum = row_sum[static_cast<std::size_t>(row)];
     for (int i = margin; i < grid.nx - margin; ++i) {
       const std::size_t c = grid.cell(i, j, k);
-      if (geometry.open[c] > 0.0) sum.add(alpha[c] * geometry.open[c]);
+      const double open = geometry.open[c];
+      if (!(open > 0.0)) continue;
+      const double slurry = alpha[c] * open;
+      if (slurry != 0.0) sum.add(slurry);
     }
   });
   CompensatedSum total;
