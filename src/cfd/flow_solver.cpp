@@ -401,8 +401,10 @@ void FlowSolver::compute_curvature() {
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t r = 0; r < runs; ++r) {
     const RowRun& run = open_rows_[static_cast<std::size_t>(r)];
+    const std::size_t row_start = g.cell(0, run.j, run.k);
+    const int j = run.j, k = run.k;
     for (std::size_t c = run.begin; c < run.end; ++c) {
-      const auto [i, j, k] = g.cell_indices(c);
+      const int i = static_cast<int>(c - row_start);
       double divergence = 0.0;
       for (int d = 0; d < 3; ++d) {
         const std::size_t f_lo = g.face(d, i, j, k);
@@ -487,8 +489,10 @@ void FlowSolver::update_volume_flux() {
 #pragma omp parallel for schedule(static) reduction(max : rate, residual)
   for (std::ptrdiff_t r = 0; r < runs; ++r) {
     const RowRun& run = open_rows_[static_cast<std::size_t>(r)];
+    const std::size_t row_start = g.cell(0, run.j, run.k);
+    const int j = run.j, k = run.k;
     for (std::size_t c = run.begin; c < run.end; ++c) {
-      const auto [i, j, k] = g.cell_indices(c);
+      const int i = static_cast<int>(c - row_start);
       double outflow = 0.0, net = 0.0;
       for (int d = 0; d < 3; ++d) {
         const std::size_t low_face = g.face(d, i, j, k);
@@ -821,8 +825,10 @@ PressureSolver::Stats FlowSolver::project(double dt) {
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t r = 0; r < cell_runs; ++r) {
     const RowRun& run = open_rows_[static_cast<std::size_t>(r)];
+    const std::size_t row_start = g.cell(0, run.j, run.k);
+    const int j = run.j, k = run.k;
     for (std::size_t c = run.begin; c < run.end; ++c) {
-      const auto [i, j, k] = g.cell_indices(c);
+      const int i = static_cast<int>(c - row_start);
       // The outflow of u* through the open face parts, a_f h^2 u*_f.
       double outflow = 0.0;
       for (int d = 0; d < 3; ++d) {
