@@ -93,6 +93,62 @@ bool in_margin(const FluidGrid& g, int i, int j, int k) {
   return i < m || j < m || k < m || i >= g.nx - m || j >= g.ny - m || k >= g.nz - m;
 }
 
+// The sub-samples of a cell (axes 3) or a face (axes 2, across the face's normal d) that lie
+// in the fluid (signed distance > 0): sample a along each axis sits at (a + 0.5) / n - 1/2 of h
+// from the centre. With a Lipschitz distance a block of samples is counted at once when its
+// samples' centroid is farther from the wall than its farthest sample (plus a slack far above
+// round-off); otherwise it is split in two along its longest axis. The samples evaluated are
+// the same points as one by one, so the count is the same.
+struct SampleCounter {
+  const WallShape& shape;
+  Vec3 centre;
+  double h;
+  int samples, axes, d;
+  bool blocks;
+
+  Vec3 point(const std::array<double, 3>& at) const {
+    const double inv_samples = 1.0 / samples;
+    if (axes == 3)
+      return centre + Vec3{(at[0] + 0.5) * inv_samples - 0.5, (at[1] + 0.5) * inv_samples - 0.5,
+                           (at[2] + 0.5) * inv_samples - 0.5} *
+                          h;
+    Vec3 q = centre;
+    q[(d + 1) % 3] += ((at[0] + 0.5) * inv_samples - 0.5) * h;
+    q[(d + 2) % 3] += ((at[1] + 0.5) * inv_samples - 0.5) * h;
+    return q;
+  }
+  int count(std::array<int, 3> lo, std::array<int, 3> hi) const {
+    if (!blocks) {
+      int inside = 0;
+      for (int a = lo[0]; a < hi[0]; ++a)
+        for (int b = lo[1]; b < hi[1]; ++b)
+          for (int e = lo[2]; e < hi[2]; ++e)
+            inside += shape.signed_distance(point({1.0 * a, 1.0 * b, 1.0 * e})) > 0.0 ? 1 : 0;
+      return inside;
+    }
+    int n = 1;
+    for (int a = 0; a < axes; ++a) n *= hi[a] - lo[a];
+    if (n == 1) return shape.signed_distance(point({1.0 * lo[0], 1.0 * lo[1], 1.0 * lo[2]})) > 0.0;
+    std::array<double, 3> mid{};
+    double radius2 = 0.0;
+    for (int a = 0; a < axes; ++a) {
+      mid[a] = 0.5 * (lo[a] + hi[a] - 1);
+      const double half = 0.5 * (hi[a] - lo[a] - 1) / samples * h;
+      radius2 += half * half;
+    }
+    const double sd = shape.signed_distance(point(mid));
+    const double reach = std::sqrt(radius2) + 1e-9 * h;
+    if (sd > reach) return n;
+    if (sd < -reach) return 0;
+    int longest = 0;
+    for (int a = 1; a < axes; ++a)
+      if (hi[a] - lo[a] > hi[longest] - lo[longest]) longest = a;
+    std::array<int, 3> split_hi = hi, split_lo = lo;
+    split_hi[longest] = split_lo[longest] = (lo[longest] + hi[longest]) / 2;
+    return count(lo, split_hi) + count(split_lo, hi);
+  }
+};
+
 }  // namespace
 
 OpenGeometry cut_geometry(const FluidGrid& g, const WallShape& shape, int samples,
@@ -102,6 +158,7 @@ OpenGeometry cut_geometry(const FluidGrid& g, const WallShape& shape, int sample
   geo.aperture = make_face_field(g, 0.0);
   const double h = g.h, reach = 0.5 * std::sqrt(3.0) * h;
   const double inv_samples = 1.0 / samples;
+  const bool blocks = shape.distance_is_lipschitz();
 
 #pragma omp parallel for schedule(static)
   for (int k = 0; k < g.nz; ++k)
@@ -116,16 +173,8 @@ OpenGeometry cut_geometry(const FluidGrid& g, const WallShape& shape, int sample
         } else if (d <= -reach) {
           open = 0.0;
         } else {
-          int inside = 0;
-          for (int a = 0; a < samples; ++a)
-            for (int b = 0; b < samples; ++b)
-              for (int e = 0; e < samples; ++e) {
-                const Vec3 q =
-                    c + Vec3{(a + 0.5) * inv_samples - 0.5, (b + 0.5) * inv_samples - 0.5,
-                             (e + 0.5) * inv_samples - 0.5} *
-                            h;
-                inside += shape.signed_distance(q) > 0.0 ? 1 : 0;
-              }
+          const SampleCounter counter{shape, c, h, samples, 3, 0, blocks};
+          const int inside = counter.count({0, 0, 0}, {samples, samples, samples});
           open = inside * inv_samples * inv_samples * inv_samples;
         }
         geo.open[g.cell(i, j, k)] = open >= min_open ? open : 0.0;
@@ -134,7 +183,6 @@ OpenGeometry cut_geometry(const FluidGrid& g, const WallShape& shape, int sample
   // A face is open where both its cells are; its aperture is the sampled open area.
   for (int d = 0; d < 3; ++d) {
     const auto n = g.face_dims(d);
-    const int t1 = (d + 1) % 3, t2 = (d + 2) % 3;
     const double reach_face = std::sqrt(0.5) * h;
 #pragma omp parallel for schedule(static)
     for (int k = 0; k < n[2]; ++k)
@@ -152,14 +200,8 @@ OpenGeometry cut_geometry(const FluidGrid& g, const WallShape& shape, int sample
           if (sd >= reach_face) {
             aperture = 1.0;
           } else {
-            int inside = 0;
-            for (int a = 0; a < samples; ++a)
-              for (int b = 0; b < samples; ++b) {
-                Vec3 q = c;
-                q[t1] += ((a + 0.5) * inv_samples - 0.5) * h;
-                q[t2] += ((b + 0.5) * inv_samples - 0.5) * h;
-                inside += shape.signed_distance(q) > 0.0 ? 1 : 0;
-              }
+            const SampleCounter counter{shape, c, h, samples, 2, d, blocks};
+            const int inside = counter.count({0, 0, 0}, {samples, samples, 1});
             aperture = inside * inv_samples * inv_samples;
           }
           geo.aperture[d][g.face(d, i, j, k)] = aperture;

@@ -26,6 +26,10 @@ class WallShape {
   virtual Vec3 upper_corner() const = 0;
   // Rate at which the wall turns about +z (rad/s); 0 for walls at rest.
   virtual double angular_velocity() const { return 0.0; }
+  // True where signed_distance changes by at most the distance moved (1-Lipschitz, as a true
+  // distance and a minimum of such do): a ball of radius |d| about a point then lies on one
+  // side of the wall, and cut_geometry counts whole blocks of its sub-samples at once.
+  virtual bool distance_is_lipschitz() const { return false; }
 
   // Unit normal into the fluid, from the gradient of the signed distance.
   Vec3 normal(const Vec3& point, double step) const;
@@ -51,6 +55,8 @@ class MillWall final : public MillShape {
  public:
   using MillShape::MillShape;
   double signed_distance(const Vec3& p) const override { return mill_.signed_distance(p); }
+  // The minimum of the shell's, the plates' and the bars' distances.
+  bool distance_is_lipschitz() const override { return true; }
   Vec3 velocity(const Vec3& p) const override {
     const double w = mill_.angular_velocity();
     return {-w * p.y, w * p.x, 0.0};
@@ -67,6 +73,7 @@ class MillFrameWall final : public MillShape {
   double signed_distance(const Vec3& p) const override {
     return mill_.mill_frame_signed_distance(p);
   }
+  bool distance_is_lipschitz() const override { return true; }
   Vec3 velocity(const Vec3&) const override { return {}; }
 };
 
