@@ -69,8 +69,12 @@ FlowSolver::FlowSolver(const FluidGrid& grid, const WallShape& wall, const Fluid
   for (auto* v : {&rhs_, &wall_source_, &smooth_, &smooth_next_}) v->assign(n, 0.0);
   for (auto& v : edge_viscosity_) v.assign(n, 0.0);
   inverse_viscosity_.assign(n, 1.0 / fluid_.air_viscosity);
-  for (int d = 0; d < 3; ++d)
+  for (int d = 0; d < 3; ++d) {
     wall_values_saved_[d].assign(ghosts_[d].size() + mirrors_[d].size(), 0.0);
+    wall_value_faces_[d].clear();
+    for (const GhostFace& gf : ghosts_[d]) wall_value_faces_[d].push_back(gf.face);
+    for (const MirrorFace& m : mirrors_[d]) wall_value_faces_[d].push_back(m.face);
+  }
   pressure_solver_ = std::make_unique<PressureSolver>(grid_, options_.pressure);
   if (options_.turbulence) {
     RealizableKEpsilon::Options model;
@@ -912,9 +916,9 @@ FlowStepInfo FlowSolver::step(double dt) {
     // The wall values go in for the model and the projected values come back after it: the
     // next step's momentum predictor starts from the projected field.
     for (int d = 0; d < 3; ++d) {
-      std::size_t at = 0;
-      for (const GhostFace& gf : ghosts_[d]) wall_values_saved_[d][at++] = velocity_[d][gf.face];
-      for (const MirrorFace& m : mirrors_[d]) wall_values_saved_[d][at++] = velocity_[d][m.face];
+      const std::vector<std::size_t>& faces = wall_value_faces_[d];
+      for (std::size_t at = 0; at < faces.size(); ++at)
+        wall_values_saved_[d][at] = velocity_[d][faces[at]];
     }
     fill_wall_values(velocity_);
     const TurbulenceFields tf{&grid_,
@@ -945,11 +949,9 @@ FlowStepInfo FlowSolver::step(double dt) {
     }
     // Saved in order, restored in reverse: a face both ghost and mirror gets its first value.
     for (int d = 0; d < 3; ++d) {
-      std::size_t at = wall_values_saved_[d].size();
-      for (auto m = mirrors_[d].rbegin(); m != mirrors_[d].rend(); ++m)
-        velocity_[d][m->face] = wall_values_saved_[d][--at];
-      for (auto gf = ghosts_[d].rbegin(); gf != ghosts_[d].rend(); ++gf)
-        velocity_[d][gf->face] = wall_values_saved_[d][--at];
+      const std::vector<std::size_t>& faces = wall_value_faces_[d];
+      for (std::size_t at = faces.size(); at-- > 0;)
+        velocity_[d][faces[at]] = wall_values_saved_[d][at];
     }
   }
   time_ += dt;

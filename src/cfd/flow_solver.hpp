@@ -288,6 +288,9 @@ class FlowSolver {
   std::vector<double> inverse_viscosity_;
   std::vector<double> open_after_;
   std::array<std::vector<double>, 3> wall_values_saved_;
+  // The faces of wall_values_saved_: each direction's ghost faces, then its mirror faces (their
+  // indices apart from the ghosts' stencils, so that the copies read 8 bytes per face, not 168).
+  std::array<std::vector<std::size_t>, 3> wall_value_faces_;
   double max_speed_ = 0.0, vof_rate_ = 0.0;  // of vof_flux_'s velocity
   double nu_max_ = 0.0;                      // largest (mu + mu_t) / rho of the open cells
   double continuity_residual_rate_ = 0.0;    // largest |D_c| / V_c of the last projection, 1/s
