@@ -258,6 +258,10 @@ void MultigridPoisson::smooth(Level& level, int colour, bool zero_guess) const {
       for (std::ptrdiff_t c = first; c < end; c += 2) x[c] = b[c] * inv[c];
       continue;
     }
+    // Each update reads only the other colour, and the y and z neighbours lie outside the
+    // segment (one x row): the updates are independent, so they may run as vectors (each with
+    // its own sum in the written order).
+#pragma omp simd
     for (std::ptrdiff_t c = first; c < end; c += 2)
       x[c] = (b[c] + gx[c] * x[c - 1] + gx[c + 1] * x[c + 1] + gy[c] * x[c - sy] +
               gy[c + sy] * x[c + sy] + gz[c] * x[c - sz] + gz[c + sz] * x[c + sz]) *
@@ -279,6 +283,7 @@ void MultigridPoisson::residual(Level& level) const {
 #pragma omp parallel for schedule(static) if (level.active >= min_cells_for_threads)
   for (std::ptrdiff_t s = 0; s < segments; ++s) {
     const Segment& seg = level.segments[static_cast<std::size_t>(s)];
+#pragma omp simd
     for (auto c = static_cast<std::ptrdiff_t>(seg.begin); c < static_cast<std::ptrdiff_t>(seg.end);
          ++c) {
       const double diag = gx[c] + gx[c + 1] + gy[c] + gy[c + sy] + gz[c] + gz[c + sz];
@@ -323,8 +328,16 @@ void MultigridPoisson::prolong(const Level& coarse, Level& fine) const {
     const std::size_t row = fine.sy * seg.j + fine.sz * seg.k;
     const std::size_t coarse_row = coarse.sy * static_cast<std::size_t>(seg.j / f[1]) +
                                    coarse.sz * static_cast<std::size_t>(seg.k / f[2]);
-    for (std::size_t c = seg.begin; c < seg.end; ++c)
-      x[c] += xc[coarse_row + (c - row) / static_cast<std::size_t>(f[0])];
+    // The coarse cell of fine cell i is i / f[0], stepped along the segment without dividing.
+    const auto fx = static_cast<std::size_t>(f[0]);
+    std::size_t coarse = coarse_row + (seg.begin - row) / fx, left = fx - (seg.begin - row) % fx;
+    for (std::size_t c = seg.begin; c < seg.end; ++c) {
+      x[c] += xc[coarse];
+      if (--left == 0) {
+        ++coarse;
+        left = fx;
+      }
+    }
   }
 }
 
