@@ -118,7 +118,11 @@ struct SampleCounter {
     return q;
   }
   int count(std::array<int, 3> lo, std::array<int, 3> hi) const {
-    if (!blocks) {
+    int n = 1;
+    for (int a = 0; a < axes; ++a) n *= hi[a] - lo[a];
+    // Blocks of up to 8 samples one by one: testing their centre first costs more than it saves
+    // where the wall passes close by.
+    if (!blocks || n <= 8) {
       int inside = 0;
       for (int a = lo[0]; a < hi[0]; ++a)
         for (int b = lo[1]; b < hi[1]; ++b)
@@ -126,9 +130,6 @@ struct SampleCounter {
             inside += shape.signed_distance(point({1.0 * a, 1.0 * b, 1.0 * e})) > 0.0 ? 1 : 0;
       return inside;
     }
-    int n = 1;
-    for (int a = 0; a < axes; ++a) n *= hi[a] - lo[a];
-    if (n == 1) return shape.signed_distance(point({1.0 * lo[0], 1.0 * lo[1], 1.0 * lo[2]})) > 0.0;
     std::array<double, 3> mid{};
     double radius2 = 0.0;
     for (int a = 0; a < axes; ++a) {
