@@ -69,8 +69,12 @@ FlowSolver::FlowSolver(const FluidGrid& grid, const WallShape& wall, const Fluid
   for (auto* v : {&rhs_, &wall_source_, &smooth_, &smooth_next_}) v->assign(n, 0.0);
   for (auto& v : edge_viscosity_) v.assign(n, 0.0);
   inverse_viscosity_.assign(n, 1.0 / fluid_.air_viscosity);
-  for (int d = 0; d < 3; ++d)
+  for (int d = 0; d < 3; ++d) {
     wall_values_saved_[d].assign(ghosts_[d].size() + mirrors_[d].size(), 0.0);
+    wall_value_faces_[d].clear();
+    for (const GhostFace& gf : ghosts_[d]) wall_value_faces_[d].push_back(gf.face);
+    for (const MirrorFace& m : mirrors_[d]) wall_value_faces_[d].push_back(m.face);
+  }
   pressure_solver_ = std::make_unique<PressureSolver>(grid_, options_.pressure);
   if (options_.turbulence) {
     RealizableKEpsilon::Options model;
@@ -403,8 +407,10 @@ void FlowSolver::compute_curvature() {
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t r = 0; r < runs; ++r) {
     const RowRun& run = open_rows_[static_cast<std::size_t>(r)];
+    const std::size_t row_start = g.cell(0, run.j, run.k);
+    const int j = run.j, k = run.k;
     for (std::size_t c = run.begin; c < run.end; ++c) {
-      const auto [i, j, k] = g.cell_indices(c);
+      const int i = static_cast<int>(c - row_start);
       double divergence = 0.0;
       for (int d = 0; d < 3; ++d) {
         const std::size_t f_lo = g.face(d, i, j, k);
@@ -501,8 +507,10 @@ void FlowSolver::update_volume_flux() {
 #pragma omp parallel for schedule(static) reduction(max : rate, residual)
   for (std::ptrdiff_t r = 0; r < runs; ++r) {
     const RowRun& run = open_rows_[static_cast<std::size_t>(r)];
+    const std::size_t row_start = g.cell(0, run.j, run.k);
+    const int j = run.j, k = run.k;
     for (std::size_t c = run.begin; c < run.end; ++c) {
-      const auto [i, j, k] = g.cell_indices(c);
+      const int i = static_cast<int>(c - row_start);
       double outflow = 0.0, net = 0.0;
       for (int d = 0; d < 3; ++d) {
         const std::size_t low_face = g.face(d, i, j, k);
@@ -839,8 +847,10 @@ PressureSolver::Stats FlowSolver::project(double dt) {
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t r = 0; r < cell_runs; ++r) {
     const RowRun& run = open_rows_[static_cast<std::size_t>(r)];
+    const std::size_t row_start = g.cell(0, run.j, run.k);
+    const int j = run.j, k = run.k;
     for (std::size_t c = run.begin; c < run.end; ++c) {
-      const auto [i, j, k] = g.cell_indices(c);
+      const int i = static_cast<int>(c - row_start);
       // The outflow of u* through the open face parts, a_f h^2 u*_f.
       double outflow = 0.0;
       for (int d = 0; d < 3; ++d) {
@@ -934,9 +944,9 @@ FlowStepInfo FlowSolver::step(double dt) {
     // The wall values go in for the model and the projected values come back after it: the
     // next step's momentum predictor starts from the projected field.
     for (int d = 0; d < 3; ++d) {
-      std::size_t at = 0;
-      for (const GhostFace& gf : ghosts_[d]) wall_values_saved_[d][at++] = velocity_[d][gf.face];
-      for (const MirrorFace& m : mirrors_[d]) wall_values_saved_[d][at++] = velocity_[d][m.face];
+      const std::vector<std::size_t>& faces = wall_value_faces_[d];
+      for (std::size_t at = 0; at < faces.size(); ++at)
+        wall_values_saved_[d][at] = velocity_[d][faces[at]];
     }
     fill_wall_values(velocity_);
     const TurbulenceFields tf{&grid_,
@@ -967,11 +977,9 @@ FlowStepInfo FlowSolver::step(double dt) {
     }
     // Saved in order, restored in reverse: a face both ghost and mirror gets its first value.
     for (int d = 0; d < 3; ++d) {
-      std::size_t at = wall_values_saved_[d].size();
-      for (auto m = mirrors_[d].rbegin(); m != mirrors_[d].rend(); ++m)
-        velocity_[d][m->face] = wall_values_saved_[d][--at];
-      for (auto gf = ghosts_[d].rbegin(); gf != ghosts_[d].rend(); ++gf)
-        velocity_[d][gf->face] = wall_values_saved_[d][--at];
+      const std::vector<std::size_t>& faces = wall_value_faces_[d];
+      for (std::size_t at = faces.size(); at-- > 0;)
+        velocity_[d][faces[at]] = wall_values_saved_[d][at];
     }
   }
   time_ += dt;
@@ -1075,15 +1083,8 @@ double FlowSolver::open_volume() const {
 }
 
 Vec3 FlowSolver::cell_velocity(std::size_t c) const {
-  const FluidGrid& g = grid_;
-  const auto [i, j, k] = g.cell_indices(c);
-  Vec3 v;
-  for (int d = 0; d < 3; ++d) {
-    const std::size_t f = g.face(d, i, j, k);
-    const std::size_t f_hi = f + face_stride(g, d);
-    v[d] = 0.5 * (velocity_[d][f] + velocity_[d][f_hi]);
-  }
-  return v;
+  const auto [i, j, k] = grid_.cell_indices(c);
+  return cell_velocity(i, j, k);
 }
 
 double FlowSolver::fluid_mass() const {
@@ -1096,8 +1097,8 @@ double FlowSolver::fluid_mass() const {
 double FlowSolver::angular_momentum_z() const {
   const std::vector<double>& open = fluid_open();
   double l = 0.0;
-  for_each_open_cell([&](std::size_t c, const Vec3& x) {
-    const Vec3 v = cell_velocity(c);
+  for_each_open_cell([&](std::size_t c, int i, int j, int k, const Vec3& x) {
+    const Vec3 v = cell_velocity(i, j, k);
     l += density_[c] * open[c] * (x.x * v.y - x.y * v.x + frame_rate_ * (x.x * x.x + x.y * x.y));
   });
   return l * grid_.cell_volume();
@@ -1107,8 +1108,9 @@ double FlowSolver::gravity_torque_z() const {
   const std::vector<double>& open = fluid_open();
   double t = 0.0;
   const Vec3 gravity = frame_gravity();
-  for_each_open_cell(
-      [&](std::size_t c, const Vec3& x) { t += density_[c] * open[c] * cross(x, gravity).z; });
+  for_each_open_cell([&](std::size_t c, int, int, int, const Vec3& x) {
+    t += density_[c] * open[c] * cross(x, gravity).z;
+  });
   return t * grid_.cell_volume();
 }
 

@@ -162,6 +162,15 @@ class FlowSolver {
   const std::vector<double>& reduced_pressure() const { return pressure_rgh_; }
   const std::vector<double>& density() const { return density_; }
   Vec3 cell_velocity(std::size_t cell) const;  // mean of the face velocities of the cell
+  // The same for the cell (i, j, k), without the division of a flat index into (i, j, k).
+  Vec3 cell_velocity(int i, int j, int k) const {
+    Vec3 v;
+    for (int d = 0; d < 3; ++d) {
+      const std::size_t f = grid_.face(d, i, j, k);
+      v[d] = 0.5 * (velocity_[d][f] + velocity_[d][f + face_stride(grid_, d)]);
+    }
+    return v;
+  }
 
   double slurry_volume() const;
   double open_volume() const;
@@ -214,12 +223,17 @@ class FlowSolver {
     int count = 0;
   };
 
-  // fn(cell, centre) for every open cell, in index order.
+  // fn(cell, i, j, k, centre) for every open cell, in index order.
   template <typename Fn>
   void for_each_open_cell(Fn fn) const {
     const FluidGrid& g = grid_;
-    for (const RowRun& run : open_rows_)
-      for (std::size_t c = run.begin; c < run.end; ++c) fn(c, g.cell_centre(c));
+    for (const RowRun& run : open_rows_) {
+      const std::size_t row_start = g.cell(0, run.j, run.k);
+      for (std::size_t c = run.begin; c < run.end; ++c) {
+        const int i = static_cast<int>(c - row_start);
+        fn(c, i, run.j, run.k, g.cell_centre(i, run.j, run.k));
+      }
+    }
   }
   void classify_faces();
   void find_cut_cells();
@@ -279,6 +293,9 @@ class FlowSolver {
   std::vector<double> inverse_viscosity_;
   std::vector<double> open_after_;
   std::array<std::vector<double>, 3> wall_values_saved_;
+  // The faces of wall_values_saved_: each direction's ghost faces, then its mirror faces (their
+  // indices apart from the ghosts' stencils, so that the copies read 8 bytes per face, not 168).
+  std::array<std::vector<std::size_t>, 3> wall_value_faces_;
   double max_speed_ = 0.0, vof_rate_ = 0.0;  // of vof_flux_'s velocity
   double nu_max_ = 0.0;                      // largest (mu + mu_t) / rho of the open cells
   double continuity_residual_rate_ = 0.0;    // largest |D_c| / V_c of the last projection, 1/s
