@@ -37,3 +37,10 @@ endif()
 # which scripts/install-deps.sh installs: without it the test fails).
 add_test(NAME PlotRun.SelfTest COMMAND bash ${PROJECT_SOURCE_DIR}/tools/test_plot_run.sh)
 set_tests_properties(PlotRun.SelfTest PROPERTIES LABELS regression)
+
+# The averaging window's halves (tools/run_with_window_halves.sh, tools/window_halves.py): a short
+# quick-DEM run split at its window's middle, the derived second half against an independent run
+# that averages only that half, and the tool's refusals (needs /usr/bin/python3 with matplotlib).
+add_test(NAME WindowHalves.Exactness
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tools/test_window_halves.sh $<TARGET_FILE:millsim>)
+set_tests_properties(WindowHalves.Exactness PROPERTIES LABELS regression TIMEOUT 600)
