@@ -339,6 +339,25 @@ def check_same_run(first, whole):
                          f"1 to {whole.samples - 1:g} (the whole has {whole.samples:g})")
 
 
+def fluid_times(first, whole):
+    """The fluid's averaged time in the whole and the first half, for its maps and its torque.
+    Pure VOF: both the window. The coupled models: the fluid steps (each coupling_interval DEM
+    steps) that end after the window's first DEM step; the torque balance opens at the first of
+    them, so it is one step shorter."""
+    if not whole.has_charge:
+        tw, t1 = whole.window[1] - whole.window[0], first.window[1] - first.window[0]
+        return tw, t1, tw, t1
+    j = whole.summary
+    dt = number(j, "dem_dt_s", whole.summary_file)
+    interval = round(number(j, "coupling_interval_dem_steps", whole.summary_file))
+    start = round(whole.window[0] / dt)
+    steps = [round(number(r.summary, "dem_steps", r.summary_file)) // interval - start // interval
+             for r in (whole, first)]
+    step_time = whole.fluid_dt  # the coupling interval
+    return steps[0] * step_time, steps[1] * step_time, (steps[0] - 1) * step_time, \
+        (steps[1] - 1) * step_time
+
+
 def second_half(first, whole):
     """The second half's maps, line, shell profile and summary values."""
     g = Grid(whole.maps, whole.radius, os.path.join(whole.path, "fields", "transverse.csv"))
@@ -389,12 +408,10 @@ def second_half(first, whole):
         # The fluid's maps are weighted by each fluid step's time (in the lab frame each map
         # cell's weight per unit time is fixed; turning with the mill it is not, and the split
         # is then close but not exact at the wall).
-        tw, t1 = whole.window[1] - whole.window[0], first.window[1] - first.window[0]
+        tw, t1, torque_tw, torque_t1 = fluid_times(first, whole)
         for name in ("slurry_fraction", "fluid_vx_m_s", "fluid_vy_m_s"):
             maps[name] = [split(a, b, tw, t1) for a, b in zip(W[name], H[name])]
-        # The fluid's torque balance opens at the window's first fluid step: one step shorter.
-        out["torque_fluid"] = split(whole.torque_fluid, first.torque_fluid,
-                                    tw - whole.fluid_dt, t1 - whole.fluid_dt)
+        out["torque_fluid"] = split(whole.torque_fluid, first.torque_fluid, torque_tw, torque_t1)
         out["slurry_com"] = None if whole.slurry_com is None or first.slurry_com is None else \
             tuple(split(a, b, tw, t1) for a, b in zip(whole.slurry_com, first.slurry_com))
     return out
