@@ -634,7 +634,7 @@ def model_pairs(names):
 # Figure
 # --------------------------------------------------------------------------
 
-def figure(path, first, whole, h2):
+def figure(path, first, whole, h2, window_rms, model_rms):
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -649,7 +649,10 @@ def figure(path, first, whole, h2):
         panels.append(("solid_fraction", "solid fraction H1 - H2"))
     if whole.has_fluid:
         panels.append(("slurry_fraction", "slurry fraction H1 - H2"))
-    fig, axes = plt.subplots(1, len(panels) + 1, figsize=(3.4 * (len(panels) + 1), 3.2))
+    bars = [(label, unit, quantity) for _, quantity, label, unit in QUANTITIES
+            if quantity in window_rms] if model_rms else []
+    count = len(panels) + 1 + (1 if bars else 0)
+    fig, axes = plt.subplots(1, count, figsize=(3.4 * count, 3.2))
     extent = [-g.radius, g.radius, -g.radius, g.radius]
     for ax, (name, title) in zip(axes, panels):
         d = np.array([np.nan if a is None or b is None else a - b
@@ -661,7 +664,23 @@ def figure(path, first, whole, h2):
         ax.set_aspect("equal")
         ax.set_xlabel("x (m)", fontsize=8)
         fig.colorbar(im, ax=ax, shrink=0.8)
-    ax = axes[-1]
+    if bars:
+        # The RMS differences side by side: the halves against each pair of models.
+        ax = axes[-1]
+        series = [("H1 vs H2", window_rms)] + [(f"{a} vs {b}", v) for (a, b), v in
+                                               model_rms.items()]
+        width = 0.8 / len(series)
+        for k, (name, values) in enumerate(series):
+            heights = [values.get(q, (np.nan,))[0] for _, _, q in bars]
+            ax.bar(np.arange(len(bars)) + (k - 0.5 * (len(series) - 1)) * width, heights,
+                   width, label=name, color="k" if k == 0 else None)
+        ax.set_xticks(np.arange(len(bars)))
+        ax.set_xticklabels([label.replace(" ", "\n") + f"\n({unit})" for label, unit, _ in bars],
+                           fontsize=7)
+        ax.set_ylabel("RMS difference", fontsize=8)
+        ax.set_title("halves against models", fontsize=9)
+        ax.legend(fontsize=6)
+    ax = axes[len(panels)]
     column = "particle_vt_m_s" if whole.has_charge else "fluid_vt_m_s"
     for label, line, style in (("H1", first.line, "-"), ("H2", h2["line"], "--"),
                                ("whole", whole.line, ":")):
@@ -731,7 +750,7 @@ def main():
                 model_rms[(label, other_label)] = rms[other.path]
         text = report(first, whole, h2, window_rms, models, model_rms)
         if a.png:
-            figure(a.png, first, whole, h2)
+            figure(a.png, first, whole, h2, window_rms, model_rms)
     except InputError as e:
         fail(str(e))
     if a.out:
