@@ -10,6 +10,8 @@
 #      the CSVs' printed digits (the bound propagated per cell from millsim's "%.6g"), the
 #      centre of mass to 1e-12, shoulder and toe to 1e-3 deg, the centre of circulation to
 #      1e-6 m. The two runs' final states are bit-identical (the stop and resume change nothing).
+#      The same for the fluid's maps on a short two-way run (10 mm cells) and a short pure-VOF
+#      run (with its slurry centre of mass, fluid v_t line and torque).
 #   3. The driver again on the finished OUT: nothing is rerun.
 #   4. Bad input is refused with one line naming the file and key, exit 2.
 #
@@ -162,6 +164,116 @@ for b in bad[:10]:
     print("FAIL:", b)
 sys.exit(1 if bad else 0)
 EOF
+
+# 2b. The fluid's split, on a short two-way run on 10 mm cells and a short pure-VOF run: an
+#     independent run averaging from the stop (the fluid steps after it, as the second half's)
+#     has the same slurry and fluid-velocity maps within the round-off of the printed digits;
+#     pure VOF also the same slurry centre of mass, fluid v_t line and torque. (The two-way
+#     independent run's charge maps hold the sample at the stop too: only its fluid is compared.)
+fluid_split() {  # fluid_split NAME CASE --set ...
+    local name=$1 case=$2; shift 2
+    if ! "$HERE/run_with_window_halves.sh" "$case" "$WORK/$name" 1 "$@" > "$WORK/$name.log" 2>&1; then
+        tail -5 "$WORK/$name.log"
+        echo "FAIL: the driver on $case"; exit 1
+    fi
+    local stop
+    stop=$("$PY" -c 'import json,sys
+f = json.load(open(sys.argv[1]))
+print(repr(f["dem_steps"] * f["dem_dt_s"] if f.get("dem_steps") else f["simulated_time_s"]))' \
+        "$WORK/$name/first-half/summary.json")
+    "$MILLSIM" run "$case" --out "$WORK/$name-independent" --threads 1 --quiet "$@" \
+        --set average.start="$stop" || { echo "FAIL: the independent run of $case"; exit 1; }
+    "$PY" - "$WORK/$name" "$WORK/$name-independent" <<'EOF2' || failures=$((failures + 1))
+import csv, json, math, sys
+out, ind = sys.argv[1:3]
+PRINTED = 5e-6
+
+def table(path, file):
+    rows = list(csv.reader(open(path + file)))
+    return {name: [float(r[k]) if r[k] else None for r in rows[1:]]
+            for k, name in enumerate(rows[0])}
+
+def summary(path):
+    return json.load(open(path + "/summary.json"))
+
+W, H1, H2, I = (f"{out}/run", f"{out}/first-half", f"{out}/second-half", ind)
+sW, s1, s2, sI = (summary(p) for p in (W, H1, H2, I))
+vof = sW["model"] == "vof"
+bad = []
+# The fluid's averaged time: pure VOF's window; with particles, its steps ending after the
+# window's first DEM step.
+if vof:
+    kW, k1, kI = (s["average_window_s"][1] - s["average_window_s"][0] for s in (sW, s1, sI))
+    if abs(kI - (kW - k1)) > 1e-12:
+        bad.append(f"the independent run averages {kI} s, the second half {kW - k1} s")
+else:
+    def fluid_steps(s):
+        start = round(s["average_window_s"][0] / s["dem_dt_s"])
+        return s["dem_steps"] // 100 - start // 100
+    kW, k1, kI = (fluid_steps(s) for s in (sW, s1, sI))
+    if kI != kW - k1:
+        bad.append(f"the independent run averages {kI} fluid steps, the second half {kW - k1}")
+if sI.get("state_digest") != sW.get("state_digest") or \
+        sI.get("fluid_state_digest") != sW.get("fluid_state_digest"):
+    bad.append("the stopped and resumed run differs from the uninterrupted one")
+mW, m1, m2, mI = (table(p, "/fields/transverse.csv") for p in (W, H1, H2, I))
+worst = {"maps": 0.0}
+velocity_bound = {}
+for name in ("slurry_fraction", "fluid_vx_m_s", "fluid_vy_m_s"):
+    for c, (a, b) in enumerate(zip(m2[name], mI[name])):
+        if (a is None) != (b is None):
+            bad.append(f"cell {c}: {name} {a} derived, {b} independent")
+            continue
+        if a is None:
+            continue
+        bound = PRINTED * ((kW * abs(mW[name][c]) + k1 * abs(m1[name][c])) / (kW - k1)
+                           + abs(b)) + 1e-12
+        worst["maps"] = max(worst["maps"], abs(a - b) / bound)
+        if name != "slurry_fraction":
+            velocity_bound[c] = max(velocity_bound.get(c, 0.0), bound)
+report = ""
+if vof:
+    com = math.dist(s2["slurry_centre_of_mass_m"], sI["slurry_centre_of_mass_m"])
+    if com > 1e-9:
+        bad.append(f"slurry centre of mass differs by {com:.3g} m (tolerance 1e-9)")
+    # The fluid's line through the slurry's centre of mass, bilinear in the four cells
+    # around each point: within the largest of their bounds.
+    lT, lI = (table(p, "/profiles/tangential_velocity.csv") for p in (H2, I))
+    cells = round(math.sqrt(len(mI["x_m"])))
+    R = 0.5 * sW["mill_diameter_m"]
+    h = 2 * R / cells
+    ex, ey = (x / math.hypot(*sI["slurry_centre_of_mass_m"]) for x in sI["slurry_centre_of_mass_m"])
+    worst["v_t line"] = 0.0
+    for s, a, b in zip(lI["s_m"], lT["fluid_vt_m_s"], lI["fluid_vt_m_s"]):
+        if (a is None) != (b is None):
+            bad.append(f"fluid v_t line at s = {s}: {a} derived, {b} independent")
+        elif a is not None:
+            fx, fy = ((R - s) * ex + R) / h - 0.5, ((R - s) * ey + R) / h - 0.5
+            ix, iy = math.floor(fx), math.floor(fy)
+            bound = max(velocity_bound.get((iy + dy) * cells + ix + dx, math.inf)
+                        for dx in (0, 1) for dy in (0, 1)) + PRINTED * abs(b) + 1e-12
+            worst["v_t line"] = max(worst["v_t line"], abs(a - b) / bound)
+    # The torque balance: the same steps, so equal to round-off of the sums.
+    torque = abs(s2["torque_Nm"] - sI["torque_Nm"])
+    if torque > 1e-9 * abs(sI["torque_Nm"]) + 1e-15:
+        bad.append(f"torque {s2['torque_Nm']} derived, {sI['torque_Nm']} independent")
+    report = f"; slurry centre of mass {com:.2g} m, torque {torque:.2g} N m"
+for name, ratio in worst.items():
+    if ratio > 1.0:
+        bad.append(f"{name}: largest difference {ratio:.3g} times its round-off bound")
+print(f"exactness of the fluid's split ({sW['model']}; largest difference / round-off bound): "
+      + ", ".join(f"{k} {v:.3f}" for k, v in worst.items()) + report
+      + f"; weights {k1:.6g} + {kW - k1:.6g}")
+for b in bad[:10]:
+    print("FAIL:", b)
+sys.exit(1 if bad else 0)
+EOF2
+}
+fluid_split coupled "$HERE/../cases/quick/two_way.toml" --set fluid.cell_size=0.01 \
+    --set time.settle=0.05 --set average.start=0.05 --set time.end=0.15 \
+    --set output.vtk=false --set output.plots=false
+fluid_split vof "$HERE/../cases/quick/vof.toml" --set time.settle=0.3 --set average.start=0.3 \
+    --set time.end=0.5 --set output.vtk=false --set output.plots=false
 
 # 3. The driver on a finished OUT reruns nothing.
 before=$(stat -c %Y "$OUT/run/summary.json")

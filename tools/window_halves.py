@@ -412,7 +412,11 @@ def second_half(first, whole):
         for name in ("slurry_fraction", "fluid_vx_m_s", "fluid_vy_m_s"):
             maps[name] = [split(a, b, tw, t1) for a, b in zip(W[name], H[name])]
         out["torque_fluid"] = split(whole.torque_fluid, first.torque_fluid, torque_tw, torque_t1)
-        out["slurry_com"] = None if whole.slurry_com is None or first.slurry_com is None else \
+        # The slurry's centre of mass is a ratio of two time sums; pure VOF's denominator, the
+        # slurry volume, is conserved, so the ratio splits by time. With particles the sum is
+        # of alpha over the cells' volume, which the charge's motion changes: not derivable.
+        out["slurry_com"] = None if whole.has_charge or whole.slurry_com is None or \
+            first.slurry_com is None else \
             tuple(split(a, b, tw, t1) for a, b in zip(whole.slurry_com, first.slurry_com))
     return out
 
