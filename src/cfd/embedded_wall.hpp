@@ -30,6 +30,9 @@ class WallShape {
   // distance and a minimum of such do): a ball of radius |d| about a point then lies on one
   // side of the wall, and cut_geometry counts whole blocks of its sub-samples at once.
   virtual bool distance_is_lipschitz() const { return false; }
+  // True where velocity(p) is exactly {-w p.y, w p.x, 0} with w = angular_velocity(): callers
+  // may then evaluate it themselves for many points (the same products, the same bits).
+  virtual bool velocity_is_turn_about_z() const { return false; }
 
   // Unit normal into the fluid, from the gradient of the signed distance.
   Vec3 normal(const Vec3& point, double step) const;
@@ -62,6 +65,7 @@ class MillWall final : public MillShape {
     return {-w * p.y, w * p.x, 0.0};
   }
   double angular_velocity() const override { return mill_.angular_velocity(); }
+  bool velocity_is_turn_about_z() const override { return true; }
 };
 
 // The mill's shell, end plates and lifters seen from the mill's own frame, where all of them

@@ -252,9 +252,19 @@ void FlowSolver::fill_wall_values(FaceField& u) {
     };
     // The wall velocities by the threads (each its own), the Gauss-Seidel pass in order.
     const auto count = static_cast<std::ptrdiff_t>(ghosts_[d].size());
+    if (wall_.velocity_is_turn_about_z()) {
+      // The wall's own products, without a virtual call per face.
+      const double w = wall_.angular_velocity();
 #pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t g = 0; g < count; ++g)
-      wall[g] = wall_.velocity(ghosts_[d][g].wall_point)[d];
+      for (std::ptrdiff_t g = 0; g < count; ++g) {
+        const Vec3& p = ghosts_[d][g].wall_point;
+        wall[g] = d == 0 ? -w * p.y : d == 1 ? w * p.x : 0.0;
+      }
+    } else {
+#pragma omp parallel for schedule(static)
+      for (std::ptrdiff_t g = 0; g < count; ++g)
+        wall[g] = wall_.velocity(ghosts_[d][g].wall_point)[d];
+    }
     for (std::size_t g = 0; g < ghosts_[d].size(); ++g) set(g);
     for (std::size_t g : ghosts_again_[d]) set(g);
     for (const MirrorFace& m : mirrors_[d]) ud[m.face] = m.source == no_face ? 0.0 : ud[m.source];
