@@ -10,6 +10,7 @@
 #include "cfd/momentum_kernels.hpp"
 #include "cfd/vof_kernels.hpp"
 #include "core/binary_io.hpp"
+#include "core/threaded_copy.hpp"
 
 namespace millsim {
 
@@ -480,9 +481,7 @@ void FlowSolver::set_fluid_fraction(const std::vector<double>& eps) {
     vof_geometry_ = geometry_;
     flux_aperture_ = geometry_.aperture;
   }
-  fraction_next_.resize(eps.size());
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t c = 0; c < cells; ++c) fraction_next_[c] = eps[c];
+  copy_threaded(eps, fraction_next_);
   porous_aperture(eps, next_aperture_);
 }
 
@@ -896,14 +895,7 @@ PressureSolver::Stats FlowSolver::project(double dt) {
     }
   }
   if (porous_)
-    for (int d = 0; d < 3; ++d) {
-      const auto faces = static_cast<std::ptrdiff_t>(next_aperture_[d].size());
-      flux_aperture_[d].resize(next_aperture_[d].size());
-      const double* from = next_aperture_[d].data();
-      double* to = flux_aperture_[d].data();
-#pragma omp parallel for schedule(static)
-      for (std::ptrdiff_t f = 0; f < faces; ++f) to[f] = from[f];
-    }
+    for (int d = 0; d < 3; ++d) copy_threaded(next_aperture_[d], flux_aperture_[d]);
   update_volume_flux();
   return stats;
 }

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "core/bucket_places.hpp"
+#include "core/threaded_copy.hpp"
 
 namespace millsim {
 
@@ -15,16 +16,6 @@ namespace {
 
 double sphere_volume(double radius) {
   return 4.0 / 3.0 * M_PI * radius * radius * radius;
-}
-
-// to = from, by the threads.
-void copy_threaded(const std::vector<double>& from, std::vector<double>& to) {
-  to.resize(from.size());
-  const auto n = static_cast<std::ptrdiff_t>(from.size());
-  const double* in = from.data();
-  double* out = to.data();
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t i = 0; i < n; ++i) out[i] = in[i];
 }
 
 }  // namespace
