@@ -3,6 +3,7 @@
 
     write_liner_stl.py lifters OUT.stl [--count 20 --height 0.02 --width 0.03 --face-angle-deg 10]
     write_liner_stl.py wave OUT.stl [--waves 20 --amplitude 0.01 --around 400]
+    write_liner_stl.py shell OUT.stl [--around 720]
 
 Common options: --radius, --length (the mill, m), --along (facets along the axis),
 --units m|mm (the unit the file is written in; the case's [[mill.liner]] `units` must match).
@@ -19,6 +20,10 @@ a symmetric trapezoid of base `width` on the shell, radial `height`, faces incli
 
 wave: the shell's inside as the surface r(phi) = R - A (1 - cos(waves phi)) / 2 (troughs of
 depth 0 at the shell, crests A inward), an open tube whose normals point towards the axis.
+
+shell: the wave liner without waves, the shell itself as an inscribed regular polygon of
+`around` sides (its vertex lines on the shell, the chord sagitta R (1 - cos(pi/around)) inward
+at the facets' middles), for `replaces = "shell"` (docs/geometry.md, section 4).
 
 Only numpy is used.
 """
@@ -84,6 +89,8 @@ def lifters(args):
 
 
 def wave(args):
+    if args.kind == "shell":
+        args.waves, args.amplitude = 1, 0.0
     if args.around % args.waves:
         raise ValueError("--around must be a multiple of --waves")
     phi = 2.0 * math.pi * np.arange(args.around) / args.around
@@ -124,7 +131,7 @@ def write_ascii_stl(path, name, vertices, facets, scale):
 
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("kind", choices=["lifters", "wave"])
+    parser.add_argument("kind", choices=["lifters", "wave", "shell"])
     parser.add_argument("out")
     parser.add_argument("--radius", type=float, default=0.15, help="mill radius, m")
     parser.add_argument("--length", type=float, default=0.335, help="mill length, m")
@@ -137,7 +144,7 @@ def main(argv):
                         help="lifters: face angle from the radial direction")
     parser.add_argument("--waves", type=int, default=20, help="wave: number of waves")
     parser.add_argument("--amplitude", type=float, default=0.01, help="wave: crest height, m")
-    parser.add_argument("--around", type=int, default=400, help="wave: facets around")
+    parser.add_argument("--around", type=int, default=400, help="wave, shell: facets around")
     args = parser.parse_args(argv)
     try:
         vertices, facets = lifters(args) if args.kind == "lifters" else wave(args)

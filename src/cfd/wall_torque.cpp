@@ -51,8 +51,9 @@ MillParts::MillParts(const Mill& mill, const std::vector<Liner>& liners, bool mi
 double MillParts::distance(int part, const Vec3& point) const {
   const Vec3 m = mill_frame_ ? point : mill_.to_mill_frame(point);
   switch (part) {
-    case shell:
-      return mill_.radius() - std::hypot(m.x, m.y);
+    case shell:  // a liner that replaces the shell takes its faces
+      return mill_.shell_touches() ? mill_.radius() - std::hypot(m.x, m.y)
+                                   : std::numeric_limits<double>::infinity();
     case end_plates:
       return 0.5 * mill_.length() - std::abs(m.z);
     case lifters: {

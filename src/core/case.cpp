@@ -69,6 +69,12 @@ Schema build_schema() {
              "facets meeting at less than this angle form one contact patch (docs/geometry.md, "
              "section 3)",
              default_crease_angle_deg, between(0.0, 90.0, false, true));
+  s.add_string(
+      "mill.liner.replaces",
+      "\"shell\": the mesh is the mill's shell, which then takes no contacts (it stays the "
+      "outer bound: the mesh lies within mill.diameter and closes the mill between the end "
+      "plates); \"none\": the liner sits on the analytic shell",
+      std::string("none"), {"none", "shell"});
 
   s.add_integer("particles.count", "number of grinding balls", std::nullopt, between(1, 5e8));
   s.add_real("particles.diameter", "m", "ball diameter", std::nullopt, positive());
@@ -311,6 +317,7 @@ void read_liners(const CaseFile& f, Case& c) {
     const auto offset = f.vector3(key + "offset");
     l.offset = {offset[0], offset[1], offset[2]};
     l.crease_angle_deg = f.real(key + "crease_angle_deg");
+    l.replaces_shell = f.string(key + "replaces") == "shell";
     if (l.part.empty()) f.fail(key + "part", "a non-empty name");
     if (is_analytic_part_name(l.part))
       f.fail(key + "part",
@@ -318,6 +325,9 @@ void read_liners(const CaseFile& f, Case& c) {
              "lifter_<k>)");
     for (const LinerSpec& other : c.mill.liners)
       if (other.part == l.part) f.fail(key + "part", "a part name no other liner has");
+    for (const LinerSpec& other : c.mill.liners)
+      if (other.replaces_shell && l.replaces_shell)
+        f.fail(key + "replaces", "\"none\": one liner replaces the shell, as one closed tube");
     c.mill.liners.push_back(l);
   }
 

@@ -23,6 +23,7 @@ struct LinerSpec {
   double rotation_deg = 0.0;  // about +z, after scaling
   Vec3 offset;                // m, after the rotation
   double crease_angle_deg = default_crease_angle_deg;
+  bool replaces_shell = false;  // `replaces = "shell"`: the mesh is the shell (geometry.md, 4)
 };
 
 }  // namespace millsim

@@ -103,6 +103,49 @@ void check_liner_placement(const std::vector<Triangle>& facets,
     }
 }
 
+void check_shell_replacement(const TriangleMesh& mesh, const std::string& source,
+                             const LinerBounds& bounds) {
+  const double radius = bounds.mill_radius, half = 0.5 * bounds.mill_length;
+  const auto point = [](const Vec3& p) {
+    return "(" + metres(p.x) + ", " + metres(p.y) + ", " + metres(p.z) + ") m";
+  };
+  // Within the shell: the analytic shell stays the mill's outer bound (Mill::shell_touches).
+  const double outer = radius * (1.0 + replacing_shell_tolerance);
+  for (int f = 0; f < mesh.facet_count(); ++f)
+    for (const int v : mesh.facet(f)) {
+      const double rho = std::hypot(mesh.vertex(v).x, mesh.vertex(v).y);
+      if (rho > outer)
+        throw MeshError(source + ": replaces the shell but facet " + std::to_string(f + 1) +
+                        " lies beyond it (radius " + metres(rho) + " m > " + metres(radius) +
+                        " m): the mesh must lie within mill.diameter");
+    }
+  // Closed between the end plates: its only boundary edges are its rims, each edge on or beyond
+  // one plate (an edge from plate to plate, as an axial facet's side, is not a rim).
+  const double on_plate = half - replacing_shell_tolerance * radius;
+  for (int e = 0; e < mesh.edge_count(); ++e) {
+    const auto& facets = mesh.edge_facets(e);
+    if (facets[0] >= 0 && facets[1] >= 0) continue;
+    const Vec3& a = mesh.vertex(mesh.edge_vertices(e)[0]);
+    const Vec3& b = mesh.vertex(mesh.edge_vertices(e)[1]);
+    const bool rim = (a.z >= on_plate && b.z >= on_plate) || (a.z <= -on_plate && b.z <= -on_plate);
+    if (!rim)
+      throw MeshError(source + ": replaces the shell but is open between the end plates (a " +
+                      "boundary edge at " + point(0.5 * (a + b)) +
+                      "): balls and slurry would leave through it");
+  }
+  // All round the axis and facing it: just beyond the shell is behind the mesh.
+  constexpr int around = 72, along = 5;
+  for (int j = 0; j < along; ++j)
+    for (int i = 0; i < around; ++i) {
+      const double phi = 2.0 * M_PI * i / around, z = half * (2.0 * (j + 0.5) / along - 1.0);
+      const Vec3 p{1.001 * radius * std::sin(phi), -1.001 * radius * std::cos(phi), z};
+      if (!(mesh.signed_distance(p) < 0.0))
+        throw MeshError(source + ": replaces the shell but the point " + point(p) +
+                        " beyond the shell lies on its charge side: the mesh must go all round "
+                        "the axis with its facets facing it");
+    }
+}
+
 Liner load_liner(const LinerSpec& spec, const std::string& base_dir, const LinerBounds& bounds) {
   const std::filesystem::path file(spec.file);
   const std::string path =
@@ -114,7 +157,9 @@ Liner load_liner(const LinerSpec& spec, const std::string& base_dir, const Liner
   for (Triangle& t : stl.facets)
     for (Vec3& v : t) v = Vec3{c * v.x - s * v.y, s * v.x + c * v.y, v.z} + spec.offset;
   check_liner_placement(stl.facets, stl.facet_numbers, path, bounds);
-  return Liner(TriangleMesh(stl, path), spec.part, spec.crease_angle_deg);
+  TriangleMesh mesh(stl, path);
+  if (spec.replaces_shell) check_shell_replacement(mesh, path, bounds);
+  return Liner(std::move(mesh), spec.part, spec.crease_angle_deg);
 }
 
 std::vector<Liner> load_liners(const Case& c, const std::string& case_source) {

@@ -27,6 +27,10 @@ struct LinerBounds {
 // the base corners of a bar seated on the shell do (mill.cpp); a liner beyond it is misplaced.
 inline constexpr double liner_outside_tolerance = 0.05;
 
+// A liner that replaces the shell lies within the shell to this (relative to its radius), and
+// its rims lie this close to the end plates.
+inline constexpr double replacing_shell_tolerance = 1e-6;
+
 class Liner {
  public:
   Liner(TriangleMesh mesh, std::string part, double crease_angle_deg)
@@ -78,6 +82,12 @@ SurfaceMesh mill_surface_mesh(const Mill& mill, const std::vector<Liner>& liners
 // Volume enclosed by a closed, outward-oriented mesh (the divergence theorem over its facets):
 // the steel of a liner made of closed bodies (bars). Meaningless for an open mesh.
 double enclosed_volume(const TriangleMesh& mesh);
+
+// The checks of a liner that replaces the shell (`replaces = "shell"`, docs/geometry.md,
+// section 4): every vertex within the shell's radius, no boundary edge between the end plates,
+// and points just beyond the shell behind the mesh all round the axis. Throws MeshError.
+void check_shell_replacement(const TriangleMesh& mesh, const std::string& source,
+                             const LinerBounds& bounds);
 
 // The same checks on placed facets (for tests and meshes made in memory).
 void check_liner_placement(const std::vector<Triangle>& facets,

@@ -8,6 +8,8 @@ namespace millsim {
 
 Mill::Mill(const MillSpec& spec)
     : radius_(spec.radius), length_(spec.length), lifter_height_(spec.lifter_height) {
+  for (const LinerSpec& liner : spec.liners)
+    shell_touches_ = shell_touches_ && !liner.replaces_shell;
   const double slope = std::tan(spec.lifter_face_angle_deg * M_PI / 180.0);
   for (int k = 0; k < spec.lifter_count; ++k) {
     // Lifter centre line at angle phi from the downward vertical: shell point (R sin, -R cos).
@@ -172,8 +174,10 @@ SurfaceMesh mill_surface_mesh(const Mill& mill, int segments) {
   mesh.points.push_back({0.0, 0.0, h});
   for (int s = 0; s < segments; ++s) {
     const int a0 = 2 * s, a1 = 2 * s + 1, b0 = 2 * ((s + 1) % segments), b1 = b0 + 1;
-    mesh.triangles.push_back({a0, b0, b1});
-    mesh.triangles.push_back({a0, b1, a1});
+    if (mill.shell_touches()) {
+      mesh.triangles.push_back({a0, b0, b1});
+      mesh.triangles.push_back({a0, b1, a1});
+    }
     mesh.triangles.push_back({low_centre, b0, a0});
     mesh.triangles.push_back({low_centre + 1, a1, b1});
   }

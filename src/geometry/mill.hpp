@@ -47,6 +47,11 @@ class Mill {
   double length() const { return length_; }
   int lifter_count() const { return static_cast<int>(lifters_.size()); }
   double lifter_height() const { return lifter_height_; }
+  // False when a [[mill.liner]] replaces the shell (`replaces = "shell"`): the mesh is then the
+  // shell for the balls' contacts and the fluid's parts, and the analytic shell only the outer
+  // bound of the mill (the fluid's grid and signed distance, the guard against lost balls),
+  // which the mesh lies within (docs/geometry.md, section 4).
+  bool shell_touches() const { return shell_touches_; }
 
   // Rotation state, set by the solver's schedule.
   double angle() const { return angle_; }
@@ -66,7 +71,7 @@ class Mill {
   // part, 0 otherwise; lifter_contacts writes at most `room` hits and returns how many.
   int shell_contact(const Vec3& c, double r, WallHit& hit) const {
     const double rho2 = c.x * c.x + c.y * c.y, inner = radius_ - r;
-    if (!(rho2 > inner * inner)) return 0;  // only near the shell
+    if (!(rho2 > inner * inner) || !shell_touches_) return 0;  // only near the shell
     const double rho = std::sqrt(rho2), overlap = rho + r - radius_;
     if (!(overlap > 0.0)) return 0;
     const double inverse_rho = 1.0 / rho, scale = radius_ * inverse_rho;
@@ -125,6 +130,7 @@ class Mill {
 
  private:
   double radius_, length_, lifter_height_;
+  bool shell_touches_ = true;
   double angle_ = 0.0, angular_velocity_ = 0.0;
   double cos_angle_ = 1.0, sin_angle_ = 0.0;
   std::vector<Polygon> lifters_;
@@ -138,7 +144,8 @@ double polygon_distance(const Mill::Polygon& polygon, double px, double py, doub
 
 int plane_contact(const PlaneWall& wall, int part, const Vec3& centre, double radius, WallHit& hit);
 
-// Triangulated surface of the mill at its current angle, for VTK output.
+// Triangulated surface of the mill at its current angle, for VTK output (without the shell
+// when a liner replaces it).
 struct SurfaceMesh {
   std::vector<Vec3> points;
   std::vector<std::array<int, 3>> triangles;

@@ -11,7 +11,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -255,6 +257,46 @@ TEST(CliLiner, DemRunsTheQuickLinerCaseAndResumes) {
 struct BadLiner {
   std::string name, table, stl, fragment, extra_args;
 };
+
+// `replaces = "shell"` in the fluid (docs/geometry.md, sections 4 and 8): the quick VOF mill
+// with tools/write_liner_stl.py's inscribed 720-gon as its shell, against the analytic shell
+// in the same (mill) frame. Reference: the analytic shell's run. The polygon lies within
+// 1.4 um of the shell, which moves only sub-samples that close to it (the 5 mm cells'
+// are 0.6 mm apart) and the ghost faces' normals near its vertex lines, so the open volume must be
+// the same and the power and the shell's torque within 1 % (measured: 0.4 % and 1e-4 at 0.6 s); the
+// fluid's torque on the shell moves to the mesh, none is left on the analytic shell.
+TEST(CliLiner, FluidTakesAMeshThatReplacesTheShell) {
+  Scratch s;
+  ASSERT_EQ(std::system(("/usr/bin/python3 " + source + "/tools/write_liner_stl.py shell " +
+                         (s / "shell720.stl").string() +
+                         " --radius 0.15 --length 0.05 --around 720 --units mm > /dev/null")
+                            .c_str()),
+            0);
+  std::string text = slurp(fs::path(source) / "cases/quick/vof.toml");
+  text.insert(text.find("[slurry]"),
+              "[[mill.liner]]\nfile = \"shell720.stl\"\nunits = \"mm\"\n"
+              "part = \"stl_shell\"\nreplaces = \"shell\"\n\n");
+  write_file(s / "vof_shell.toml", text);
+  const std::string window =
+      " --quiet --threads 2 --set time.end=0.6 --set average.start=0.4 --set output.vtk=false "
+      "--set output.plots=false --out ";
+  const Result mesh =
+      run("run " + (s / "vof_shell.toml").string() + window + (s / "mesh").string());
+  ASSERT_EQ(mesh.code, 0) << mesh.output;
+  const Result analytic = run("run " + source + "/cases/quick/vof.toml --set fluid.frame=mill" +
+                              window + (s / "analytic").string());
+  ASSERT_EQ(analytic.code, 0) << analytic.output;
+  const nlohmann::json m = summary(s / "mesh"), a = summary(s / "analytic");
+  EXPECT_EQ(m.at("fluid_frame"), "mill");
+  EXPECT_EQ(m.at("fluid_open_volume_m3").get<double>(), a.at("fluid_open_volume_m3").get<double>());
+  const double power = a.at("power_W");
+  EXPECT_NEAR(m.at("power_W").get<double>(), power, 0.01 * power);
+  const double shell = a.at("torque_fluid_by_part_Nm").at("shell");
+  EXPECT_GT(shell, 0.0);
+  EXPECT_NEAR(m.at("torque_fluid_by_liner_Nm").at("stl_shell").get<double>(), shell, 0.01 * shell);
+  EXPECT_EQ(m.at("torque_fluid_by_part_Nm").at("shell").get<double>(), 0.0);
+  EXPECT_LT(std::abs(m.at("slurry_mass_error_rel").get<double>()), 1e-10);
+}
 
 TEST(CliLiner, BadLinersAreOneLineAndWriteNothing) {
   Scratch s;

@@ -70,6 +70,7 @@ TEST(CaseLiners, TablesBecomeLinerSpecs) {
   EXPECT_EQ(a.rotation_deg, 0.0);
   EXPECT_EQ(a.offset.x, 0.0);
   EXPECT_EQ(a.crease_angle_deg, default_crease_angle_deg);
+  EXPECT_FALSE(a.replaces_shell) << "liners sit on the analytic shell by default";
   const LinerSpec& b = c.mill.liners[1];
   EXPECT_EQ(b.file, "/abs/wave.stl");
   EXPECT_EQ(b.rotation_deg, 9.0);
@@ -127,6 +128,23 @@ TEST(CaseLiners, BadTablesAreOneLineErrors) {
   // The tables are not reachable with --set.
   expect_error(error_of(vof_case, {"mill.liner[0].units=m"}), "--set mill.liner[0].units=m",
                "cannot be changed with --set");
+}
+
+// `replaces = "shell"` makes one liner the shell (docs/geometry.md, section 4).
+TEST(CaseLiners, OneLinerMayReplaceTheShell) {
+  const Case c = case_from_text(with("part = \"wave\"", "part = \"wave\"\nreplaces = \"shell\""),
+                                "/cases/quick/case.toml");
+  ASSERT_EQ(c.mill.liners.size(), 2u);
+  EXPECT_FALSE(c.mill.liners[0].replaces_shell);
+  EXPECT_TRUE(c.mill.liners[1].replaces_shell);
+  EXPECT_TRUE(case_from_text(c.resolved_toml, "/out/case.toml").mill.liners[1].replaces_shell)
+      << "the resolved case (what resume reads) keeps it";
+  expect_error(error_of(with("part = \"wave\"", "part = \"wave\"\nreplaces = \"ends\"")),
+               "mill.liner[1].replaces = \"ends\"", "expected one of \"none\", \"shell\"");
+  const std::string both = with("part = \"bars\"", "part = \"bars\"\nreplaces = \"shell\"",
+                                with("part = \"wave\"", "part = \"wave\"\nreplaces = \"shell\""));
+  expect_error(error_of(both), "mill.liner[1].replaces = \"shell\"",
+               "one liner replaces the shell");
 }
 
 // Every model with a fluid takes liners in the mill frame (docs/coupling.md section 9 for the

@@ -12,6 +12,7 @@
 #include <random>
 
 #include "geometry/liner.hpp"
+#include "geometry/stl_reader.hpp"
 
 namespace millsim {
 namespace {
@@ -200,6 +201,82 @@ TEST_F(LinerPlacement, MisplacedLinersAreRefused) {
   // The reader's errors come through.
   EXPECT_EQ(error_of(spec_of(out, "inch"), bounds()),
             out + ": units = \"inch\" is not one of \"m\", \"mm\"");
+}
+
+// `replaces = "shell"` (docs/geometry.md, section 4): the tool's tube loads as the shell, the
+// analytic shell then takes no contact and is not drawn; a tube beyond the shell, one open
+// between the end plates, one with a missing facet and one facing away from the axis are
+// refused with one line naming the file.
+TEST_F(LinerPlacement, AShellReplacementMustCloseTheMill) {
+  const auto tube = [&](const std::string& name, const std::string& arguments) {
+    const std::string out = (dir() / name).string();
+    const std::string command = "/usr/bin/python3 " MILLSIM_SOURCE_DIR
+                                "/tools/write_liner_stl.py shell " +
+                                out + " --units m --around 96 " + arguments + " > /dev/null";
+    EXPECT_EQ(std::system(command.c_str()), 0) << command;
+    return out;
+  };
+  LinerSpec shell = spec_of(tube("shell.stl", "--radius 0.15 --length 0.335"), "m", "stl_shell");
+  shell.replaces_shell = true;
+  const Liner liner = load_liner(shell, "", bounds());
+  EXPECT_EQ(liner.mesh().facet_count(), 192);
+  EXPECT_EQ(liner.mesh().boundary_edge_count(), 192) << "the two rims, on the end plates";
+
+  MillSpec spec;
+  spec.radius = 0.15;
+  spec.length = 0.335;
+  const Mill analytic(spec);
+  spec.liners.push_back(shell);
+  const Mill replaced(spec);
+  EXPECT_TRUE(analytic.shell_touches());
+  EXPECT_FALSE(replaced.shell_touches());
+  WallHit hits[max_wall_hits];
+  const Vec3 on_shell{0.0, -0.1495, 0.0};  // 0.5 mm into the shell with r = 1 mm
+  EXPECT_EQ(analytic.contacts(on_shell, 0.001, hits), 1);
+  EXPECT_EQ(replaced.contacts(on_shell, 0.001, hits), 0);
+  EXPECT_EQ(liner.contacts(on_shell, 0.001, 0.0, 0.0, 9, hits, max_wall_hits), 1)
+      << "the mesh takes the contact";
+  EXPECT_NEAR(hits[0].overlap, 0.0005, 0.15 * (1.0 - std::cos(M_PI / 96.0)));
+  EXPECT_EQ(
+      mill_surface_mesh(analytic).triangles.size() - mill_surface_mesh(replaced).triangles.size(),
+      2u * 96u)
+      << "the shell's quads are not drawn";
+  // Signed distance for the fluid: the analytic shell stays the outer bound, behind the mesh.
+  EXPECT_EQ(replaced.mill_frame_signed_distance({0.0, -0.1, 0.0}),
+            analytic.mill_frame_signed_distance({0.0, -0.1, 0.0}));
+
+  const auto refused = [&](const std::string& file) {
+    LinerSpec bad = shell;
+    bad.file = file;
+    return error_of(bad, bounds());
+  };
+  const std::string wide = tube("wide.stl", "--radius 0.152 --length 0.335");
+  EXPECT_EQ(refused(wide), wide +
+                               ": replaces the shell but facet 1 lies beyond it (radius 0.152 m > "
+                               "0.15 m): the mesh must lie within mill.diameter");
+  EXPECT_EQ(error_of(spec_of(wide, "m"), bounds()), "")
+      << "beside the shell the same tube is within the outside tolerance";
+  const std::string short_tube = tube("short.stl", "--radius 0.15 --length 0.3");
+  EXPECT_NE(refused(short_tube)
+                .find(short_tube + ": replaces the shell but is open between the "
+                                   "end plates (a boundary edge at ("),
+            std::string::npos)
+      << refused(short_tube);
+
+  // The tube's facets from the file, with one left out, and all reversed.
+  const StlFile facets = read_stl(shell.file, "m");
+  std::vector<Triangle> holed(facets.facets.begin() + 1, facets.facets.end());
+  const std::string hole = write_stl("hole.stl", holed);
+  EXPECT_NE(refused(hole).find("is open between the end plates"), std::string::npos)
+      << refused(hole);
+  std::vector<Triangle> reversed = facets.facets;
+  for (Triangle& t : reversed) std::swap(t[1], t[2]);
+  const std::string outward = write_stl("outward.stl", reversed);
+  EXPECT_NE(refused(outward).find(outward + ": replaces the shell but the point ("),
+            std::string::npos)
+      << refused(outward);
+  EXPECT_NE(refused(outward).find("must go all round the axis with its facets facing it"),
+            std::string::npos);
 }
 
 TEST(AxisDistanceInSlab, ClipsAndProjects) {
