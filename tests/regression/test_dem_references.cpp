@@ -62,12 +62,17 @@ std::map<std::string, double> decades(const fs::path& csv) {
 
 // Runs `case_file` (default: the configuration's own case) with the configuration's
 // overrides, seed 1, on 2 threads; returns the run's summary.json.
+// Overrides that start with `dropped` are left out.
 nlohmann::json run_configuration(const nlohmann::json& ref, const fs::path& out,
-                                 const std::string& case_file = "") {
+                                 const std::string& case_file = "",
+                                 const std::string& dropped = "") {
   std::string args =
       "run " + (case_file.empty() ? source + "/" + ref.at("case").get<std::string>() : case_file) +
       " --out " + out.string() + " --quiet --threads 2 --set particles.seed=1";
-  for (const auto& o : ref.at("overrides")) args += " --set " + o.get<std::string>();
+  for (const auto& o : ref.at("overrides")) {
+    const std::string text = o.get<std::string>();
+    if (dropped.empty() || text.rfind(dropped, 0) != 0) args += " --set " + text;
+  }
   const Result r = run(args);
   EXPECT_EQ(r.code, 0) << r.output;
   return r.code == 0 ? summary(out) : nlohmann::json::object();
@@ -126,6 +131,26 @@ TEST(DemReferences, LifterMillMatchesItsReferences) {
   check_against_references("lifters_dem");
 }
 
+// The configuration's case with a [[mill.liner]] that tools/write_liner_stl.py writes from
+// `tool_arguments` (in mm), written into `s`; returns the case file ("" on failure).
+std::string case_with_tool_liner(const nlohmann::json& ref, const Scratch& s,
+                                 const std::string& tool_arguments, const std::string& part,
+                                 const std::string& replaces) {
+  const std::string stl = (s / (part + ".stl")).string();
+  const std::string command = "/usr/bin/python3 " + source + "/tools/write_liner_stl.py " +
+                              tool_arguments + " --units mm " + stl + " > /dev/null";
+  EXPECT_EQ(std::system(command.c_str()), 0) << command << " (needs /usr/bin/python3 with numpy)";
+  std::string text = slurp(fs::path(source) / ref.at("case").get<std::string>());
+  const std::size_t at = text.find("[particles]");
+  EXPECT_NE(at, std::string::npos);
+  if (at == std::string::npos || !fs::exists(stl)) return "";
+  text.insert(at, "[[mill.liner]]\nfile = \"" + stl + "\"\nunits = \"mm\"\npart = \"" + part +
+                      "\"\nreplaces = \"" + replaces + "\"\n\n");
+  const fs::path case_file = s / ("with_" + part + ".toml");
+  std::ofstream(case_file) << text;
+  return case_file.string();
+}
+
 // Issue 15: the shell as a fine STL cylinder (`replaces = "shell"`, docs/geometry.md section 4)
 // against the analytic shell. Reference: the quick slice's stored figures, made with the
 // analytic shell (above); the same tolerances. The mesh is tools/write_liner_stl.py's inscribed
@@ -138,21 +163,11 @@ TEST(DemReferences, LifterMillMatchesItsReferences) {
 TEST(DemReferences, FineStlShellMatchesTheAnalyticShell) {
   const nlohmann::json ref = references().at("quick_dem");
   Scratch s;
-  const std::string stl = (s / "shell720.stl").string();
-  ASSERT_EQ(std::system(("/usr/bin/python3 " + source + "/tools/write_liner_stl.py shell " + stl +
-                         " --radius 0.15 --length 0.05 --around 720 --units mm > /dev/null")
-                            .c_str()),
-            0)
-      << "tools/write_liner_stl.py (needs /usr/bin/python3 with numpy)";
-  std::string text = slurp(fs::path(source) / ref.at("case").get<std::string>());
-  const std::size_t at = text.find("[particles]");
-  ASSERT_NE(at, std::string::npos);
-  text.insert(at, "[[mill.liner]]\nfile = \"" + stl +
-                      "\"\nunits = \"mm\"\npart = \"stl_shell\"\nreplaces = \"shell\"\n\n");
-  const fs::path case_file = s / "dem_stl_shell.toml";
-  std::ofstream(case_file) << text;
+  const std::string case_file = case_with_tool_liner(
+      ref, s, "shell --radius 0.15 --length 0.05 --around 720", "stl_shell", "shell");
+  ASSERT_FALSE(case_file.empty());
 
-  const nlohmann::json sum = run_configuration(ref, s / "out", case_file.string());
+  const nlohmann::json sum = run_configuration(ref, s / "out", case_file);
   ASSERT_FALSE(sum.empty());
   expect_within_references("quick_dem", charge_figures(sum),
                            {"power_W", "shoulder_angle_deg", "toe_angle_deg", "coc_x_m", "coc_y_m",
@@ -165,6 +180,31 @@ TEST(DemReferences, FineStlShellMatchesTheAnalyticShell) {
   EXPECT_NEAR(mesh + plates, sum.at("torque_Nm").get<double>(),
               1e-12 * sum.at("torque_Nm").get<double>());
   EXPECT_EQ(sum.at("lost_particles").get<int>(), 0);
+}
+
+// Issue 15: STL lifters against the analytic bars. Reference: the lifter mill's stored figures,
+// made with the analytic bars (mill.lifters.*), and their tolerances. The liner is the
+// tool's prisms of the same trapezoid (8 bars, 15 x 15 mm, faces at 10 deg, the slice's
+// 0.025 m), so the charge meets the same walls through the mesh contacts; the bar torque then
+// comes from the liner's part, none from the analytic bars. The same bars agree with the
+// analytic ones force by force over 500 steps (DemLiner.*); this run checks the charge over
+// the regression window, where a sum in another order already moves the trajectory.
+TEST(DemReferences, StlLiftersMatchTheAnalyticBars) {
+  const nlohmann::json ref = references().at("lifters_dem");
+  Scratch s;
+  const std::string case_file = case_with_tool_liner(
+      ref, s,
+      "lifters --radius 0.15 --length 0.025 --count 8 --height 0.015 --width 0.015 "
+      "--face-angle-deg 10",
+      "stl_lifters", "none");
+  ASSERT_FALSE(case_file.empty());
+  const nlohmann::json sum = run_configuration(ref, s / "out", case_file, "mill.lifters.");
+  ASSERT_FALSE(sum.empty());
+  expect_within_references("lifters_dem", charge_figures(sum),
+                           {"power_W", "shoulder_angle_deg", "toe_angle_deg", "coc_x_m", "coc_y_m",
+                            "contacts_per_particle", "mill_loading"});
+  EXPECT_EQ(sum.at("torque_by_part_Nm").at("lifters").get<double>(), 0.0) << "no analytic bars";
+  EXPECT_GT(sum.at("torque_by_liner_Nm").at("stl_lifters").get<double>(), 0.0);
 }
 
 }  // namespace
