@@ -254,6 +254,14 @@ TEST(CliCoupled, TwoWayAndOneWayRunWithAnStlLiner) {
       EXPECT_TRUE(sm["torque_fluid_by_part_Nm"].contains(part)) << part;
     EXPECT_EQ(sm["torque_fluid_by_part_Nm"]["lifters"], 0.0) << "no analytic bars in this case";
     EXPECT_TRUE(std::isfinite(static_cast<double>(sm["torque_fluid_by_liner_Nm"]["lifters"])));
+    // The case's [wear]: the charge's contacts wear the liner in the coupled models as in the
+    // DEM (docs/model.md, "Liner wear"), with its outputs.
+    ASSERT_TRUE(sm["wear"].is_object()) << sm.dump();
+    const auto& bars = sm["wear"]["by_part"]["lifters"];
+    EXPECT_GT(static_cast<double>(bars["impact_energy_rate_W"]), 0.0) << sm["wear"].dump();
+    EXPECT_GE(static_cast<double>(bars["shear_work_rate_W"]), 0.0);
+    EXPECT_TRUE(fs::exists(d / "wear" / "lifters.vtp"));
+    EXPECT_TRUE(fs::exists(d / "wear" / "cells.csv"));
   }
 }
 
