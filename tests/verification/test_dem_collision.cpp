@@ -30,14 +30,6 @@
 namespace millsim::verification {
 namespace {
 
-// The exact duration of an elastic Hertz impact at relative speed v (see the references above).
-double exact_hertz_time(double m_star, double r_star, double e_star, double v) {
-  const double integral = 0.4 * std::tgamma(0.4) * std::sqrt(pi) / std::tgamma(0.9);
-  const double overlap_max =
-      std::pow(15.0 * m_star * v * v / (16.0 * e_star * std::sqrt(r_star)), 0.4);
-  return 2.0 * overlap_max / v * integral;
-}
-
 struct ImpactResult {
   double restitution = 0.0;  // separation speed / approach speed (normal)
   double duration = 0.0;     // time with geometric overlap > 0, s

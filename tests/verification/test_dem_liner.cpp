@@ -17,12 +17,19 @@
 //    mesh and of the plane differ by round-off, 1e-17 m, on overlaps of 1e-5 m).
 //    MeshContacts.BallOnAFlatMeshFeelsThePlane checks the contact geometry alone; this checks
 //    it through the wall stage (candidates, slots, the law, the book-keeping).
+//  * Theory, with the analytic plane's tests' tolerances (test_dem_collision.cpp,
+//    test_dem_friction.cpp): a ball dropped on the flat liner at a vertex of six facets and
+//    inside a facet rebounds after the exact Hertz contact time (Johnson 1985; 0.1 %) with the
+//    input restitution (1 %); a ball launched sliding across its facets starts rolling at 5/7
+//    of its speed after 2 v0 / (7 mu g) (Routh 1905; 1 % and 2 %) and keeps rolling at that
+//    speed (1 %), its contact carried from facet to facet.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <tuple>
 #include <vector>
 
 #include "dem/insertion.hpp"
@@ -167,6 +174,95 @@ TEST(DemLiner, BallOnALinerEdgeOrVertexFeelsThePlane) {
         << place.where << ": reference the plane's torque";
     EXPECT_NE(on_liner.wall_torque().liners[0], 0.0) << place.where;
   }
+}
+
+// A ball on the flat liner (plane y = plane_y) of a mill at rest: the solver, without a
+// shell or bar in reach.
+DemSolver ball_on_flat_liner(const DemSettings& settings, const Particles& ball, double plane_y,
+                             double cell) {
+  MillSpec smooth = quick_lifter_mill();
+  smooth.lifter_count = 0;
+  DemSolver solver(settings, ball, Mill(smooth));
+  solver.set_liners(
+      {Liner(TriangleMesh(flat_liner(plane_y, cell), "flat"), "flat", default_crease_angle_deg)});
+  solver.set_mill_schedule(0.0, 0.0);
+  return solver;
+}
+
+TEST(DemLiner, BallBouncesOnAFlatLinerWithHertzTimeAndTheRestitution) {
+  ThreadCount threads(1);
+  const double r = 2.5e-3, plane_y = -0.1, speed = 0.5, cell = 0.004;
+  const double m = sphere_mass(r, glass_density);
+  const double e_star = effective_youngs_modulus(soft_modulus, poisson, soft_modulus, poisson);
+  const double hertz_time = exact_hertz_time(m, r, e_star, speed);
+  const double dt = hertz_time / 100.0, gap = 0.2 * speed * hertz_time;
+  for (const double e : {1.0, 0.8})
+    for (const auto& [where, x, z] : {std::tuple{"vertex of six facets", 0.0, 0.0},
+                                      std::tuple{"inside a facet", 0.25 * cell, 0.6 * cell}}) {
+      const DemSettings settings =
+          make_settings(dt, {0.0, 0.0, 0.0}, soft_modulus, e, 0.0, 0.0, 0.2 * r);
+      Particles ball;
+      ball.add({x, plane_y + r + gap, z}, r, glass_density);
+      ball.velocity[0] = Vec3{0.0, -speed, 0.0};
+      DemSolver solver = ball_on_flat_liner(settings, ball, plane_y, cell);
+      const long steps = static_cast<long>((gap / speed + 3.0 * hertz_time) / dt) + 10;
+      for (long k = 0; k < steps; ++k) solver.step();
+      const Particles& q = solver.particles();
+      const double separation = q.velocity[0].y, gap_now = q.position[0].y - plane_y - r;
+      ASSERT_GT(gap_now, 0.0) << where << ": still in contact after 3 t_c";
+      const double duration = solver.time() - gap_now / separation - gap / speed;
+      std::printf("[flat liner, %s, e = %.1f] contact %.6g s (Hertz %.6g), restitution %.6f\n",
+                  where, e, duration, hertz_time, separation / speed);
+      if (e == 1.0)
+        EXPECT_NEAR(duration / hertz_time, 1.0, 1e-3)
+            << where << ": the exact Hertz contact time (Johnson 1985); tolerance 0.1 %";
+      EXPECT_NEAR(separation / speed / e, 1.0, e == 1.0 ? 1e-3 : 0.01)
+          << where << ": the input restitution (Antypov & Elliott 2011)";
+      EXPECT_NEAR(q.position[0].x, x, 1e-12) << where << ": a normal impact stays normal";
+    }
+}
+
+TEST(DemLiner, BallSlidingAcrossLinerFacetsStartsRollingAtFiveSevenths) {
+  ThreadCount threads(1);
+  const double r = 2.5e-3, plane_y = -0.1, cell = 0.01, v0 = 0.5, mu = 0.3, dt = 5e-6;
+  const double m = sphere_mass(r, glass_density);
+  const double e_star = effective_youngs_modulus(stiff_modulus, poisson, stiff_modulus, poisson);
+  const double rest = std::pow(m * g0 / (4.0 / 3.0 * e_star * std::sqrt(r)), 2.0 / 3.0);
+  const double t_roll = 2.0 * v0 / (7.0 * mu * g0);
+  const DemSettings settings =
+      make_settings(dt, {0.0, -g0, 0.0}, stiff_modulus, 0.5, mu, 0.0, 0.2 * r);
+  Particles ball;
+  ball.add({-0.02, plane_y + r - rest, 0.003}, r, glass_density);  // across 4 facet rows
+  ball.velocity[0] = Vec3{v0, 0.0, 0.0};
+  DemSolver solver = ball_on_flat_liner(settings, ball, plane_y, cell);
+  const Vec3 n{0.0, 1.0, 0.0};
+  double t_cross = -1.0, v_cross = 0.0, last_slip = v0, last_v = v0;
+  const long steps = static_cast<long>(std::llround(2.0 * t_roll / dt));
+  for (long k = 1; k <= steps; ++k) {
+    solver.step();
+    const Particles& q = solver.particles();
+    const double slip = contact_point_velocity(q.velocity[0], q.angular_velocity[0], r, n).x;
+    if (t_cross < 0.0 && last_slip > 0.0 && slip <= 0.0) {
+      const double f = last_slip / (last_slip - slip);
+      t_cross = solver.time() - (1.0 - f) * dt;
+      v_cross = last_v + f * (q.velocity[0].x - last_v);
+    }
+    last_slip = slip;
+    last_v = q.velocity[0].x;
+  }
+  const Particles& q = solver.particles();
+  std::printf(
+      "[flat liner, sliding] t_roll %.6f s (theory %.6f), v_roll %.6f, v end %.6f, x end %.4f m\n",
+      t_cross, t_roll, v_cross, q.velocity[0].x, q.position[0].x);
+  ASSERT_GT(t_cross, 0.0) << "the ball never started rolling";
+  EXPECT_GT(q.position[0].x, 0.01) << "the ball crossed the facets' boundaries";
+  EXPECT_NEAR(v_cross / (5.0 / 7.0 * v0), 1.0, 0.01)
+      << "speed when rolling starts vs 5/7 v0 (Routh 1905); tolerance 1 %";
+  EXPECT_NEAR(t_cross / t_roll, 1.0, 0.02) << "time to rolling vs 2 v0 / (7 mu g); tolerance 2 %";
+  EXPECT_NEAR(q.velocity[0].x / (5.0 / 7.0 * v0), 1.0, 0.01)
+      << "rolling goes on at 5/7 v0 across the facets; tolerance 1 %";
+  EXPECT_LT(std::abs(q.position[0].y - (plane_y + r - rest)), 0.1 * rest)
+      << "the ball stays at its static overlap: no bump at the facets' edges";
 }
 
 }  // namespace

@@ -116,6 +116,16 @@ inline std::vector<std::size_t> slots_by_id(const Particles& p) {
 
 // Elastic energy stored in a Hertz contact of overlap delta:
 // integral of (4/3) E* sqrt(R*) d^(3/2) dd = (8/15) E* sqrt(R*) delta^(5/2).
+// The exact duration of an elastic Hertz impact at relative speed v (Johnson 1985, Contact
+// Mechanics, s. 11.4; the derivation is in test_dem_collision.cpp's header):
+// t_c = 2 (d_max / v) (2/5) B(2/5, 1/2), d_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5).
+inline double exact_hertz_time(double m_star, double r_star, double e_star, double v) {
+  const double integral = 0.4 * std::tgamma(0.4) * std::sqrt(pi) / std::tgamma(0.9);
+  const double overlap_max =
+      std::pow(15.0 * m_star * v * v / (16.0 * e_star * std::sqrt(r_star)), 0.4);
+  return 2.0 * overlap_max / v * integral;
+}
+
 inline double hertz_potential(double effective_modulus, double effective_radius, double delta) {
   if (delta <= 0.0) return 0.0;
   return 8.0 / 15.0 * effective_modulus * std::sqrt(effective_radius) * std::pow(delta, 2.5);
