@@ -103,9 +103,9 @@ void find_hits(const View& v, WallContacts& walls, std::size_t c_begin, std::siz
         const int room = max_wall_hits - static_cast<int>(hits.count - first);
         if (room == 0) break;
         HitBuffer found;
-        const int n = liners.meshes[l].contacts(centre, r, mill->angle(), mill->angular_velocity(),
-                                                liner_first + static_cast<int>(l), found.hit, room,
-                                                mesh_scratch);
+        const int n = liners.meshes[l].contacts(
+            centre, r, mill->cos_angle(), mill->sin_angle(), mill->angular_velocity(),
+            liner_first + static_cast<int>(l), found.hit, room, mesh_scratch);
         for (int h = 0; h < n; ++h) {
           add(found.hit[h]);
           hits.facet[hits.count - 1] = found.hit[h].facet;

@@ -196,9 +196,10 @@ double enclosed_volume(const TriangleMesh& mesh) {
   return six_volume / 6.0;
 }
 
-int Liner::contacts(const Vec3& centre, double radius, double angle, double omega, int part,
-                    WallHit* hits, int max_hits, MeshContactScratch& scratch) const {
-  const double c = std::cos(angle), s = std::sin(angle);
+int Liner::contacts(const Vec3& centre, double radius, double cos_angle, double sin_angle,
+                    double omega, int part, WallHit* hits, int max_hits,
+                    MeshContactScratch& scratch) const {
+  const double c = cos_angle, s = sin_angle;
   const Vec3 mill_centre{c * centre.x + s * centre.y, -s * centre.x + c * centre.y, centre.z};
   const auto to_lab = [c, s](const Vec3& m) {
     return Vec3{c * m.x - s * m.y, s * m.x + c * m.y, m.z};

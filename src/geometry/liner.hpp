@@ -50,12 +50,15 @@ class Liner {
   // written as WallHits of part number `part`; returns how many (at most max_hits, the
   // deepest first when there are more). `scratch` is the query's working storage, reused from
   // call to call (one per thread); the overload without it allocates its own.
-  int contacts(const Vec3& centre, double radius, double angle, double omega, int part,
-               WallHit* hits, int max_hits, MeshContactScratch& scratch) const;
+  // The wall stage passes the angle's cosine and sine (Mill::cos_angle, sin_angle: computed once
+  // a step, not per ball); the overload with the angle computes them.
+  int contacts(const Vec3& centre, double radius, double cos_angle, double sin_angle, double omega,
+               int part, WallHit* hits, int max_hits, MeshContactScratch& scratch) const;
   int contacts(const Vec3& centre, double radius, double angle, double omega, int part,
                WallHit* hits, int max_hits) const {
     MeshContactScratch scratch;
-    return contacts(centre, radius, angle, omega, part, hits, max_hits, scratch);
+    return contacts(centre, radius, std::cos(angle), std::sin(angle), omega, part, hits, max_hits,
+                    scratch);
   }
 
  private:

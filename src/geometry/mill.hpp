@@ -55,6 +55,8 @@ class Mill {
 
   // Rotation state, set by the solver's schedule.
   double angle() const { return angle_; }
+  double cos_angle() const { return cos_angle_; }  // std::cos(angle()), once per step
+  double sin_angle() const { return sin_angle_; }
   double angular_velocity() const { return angular_velocity_; }
   void set_motion(double angle, double angular_velocity) {
     angle_ = angle;
