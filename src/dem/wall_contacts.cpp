@@ -97,6 +97,9 @@ void WallContacts::rebuild(const Particles& p, const Mill* mill, const MillLiner
   ball_id.swap(next_id);
   part.swap(spare_part_);
   history.swap(spare_history_);
+  // The candidates are new: their facet caches start empty (the memory is kept).
+  facet_cache.resize(m * liners.meshes.size());
+  for (FacetCache& cache : facet_cache) cache.reach = -1.0;
 }
 
 }  // namespace millsim

@@ -46,6 +46,9 @@ class WallContacts {
   std::vector<std::int64_t> ball_id;  // its particle id (keys the history across rebuilds)
   std::vector<int> part;              // slots per candidate: touching part, or -1
   std::vector<Vec3> history;          // slots per candidate: tangential spring xi_t
+  // Per candidate and liner (candidate c, liner l: c * liners + l): the facets near the ball,
+  // emptied at each rebuild (a cache, not state: the contacts do not depend on it).
+  std::vector<FacetCache> facet_cache;
 
   // Selects the candidates for the current positions and carries the history of those that
   // stay candidates (a ball that leaves the list had no wall contact within its reach).

@@ -57,6 +57,8 @@ void find_hits(const View& v, WallContacts& walls, std::size_t c_begin, std::siz
   constexpr int slots = WallContacts::slots;
   const int liner_first = lifter_first + (mill ? mill->lifter_count() : 0);
   const int plane_first = liner_first + static_cast<int>(mill ? liners.meshes.size() : 0);
+  // The liners' facet caches, if the last rebuild made them for these liners.
+  const bool cached = walls.facet_cache.size() == walls.size() * liners.meshes.size();
   hits.count = 0;
   // Most candidates touch nothing: a cheap test first frees their slots and keeps the others.
   std::uint32_t near[wall_block];
@@ -105,7 +107,8 @@ void find_hits(const View& v, WallContacts& walls, std::size_t c_begin, std::siz
         HitBuffer found;
         const int n = liners.meshes[l].contacts(
             centre, r, mill->cos_angle(), mill->sin_angle(), mill->angular_velocity(),
-            liner_first + static_cast<int>(l), found.hit, room, mesh_scratch);
+            liner_first + static_cast<int>(l), found.hit, room, mesh_scratch,
+            cached ? &walls.facet_cache[c * liners.meshes.size() + l] : nullptr);
         for (int h = 0; h < n; ++h) {
           add(found.hit[h]);
           hits.facet[hits.count - 1] = found.hit[h].facet;

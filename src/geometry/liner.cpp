@@ -196,9 +196,37 @@ double enclosed_volume(const TriangleMesh& mesh) {
   return six_volume / 6.0;
 }
 
+void Liner::touching_facets(const Vec3& p, double radius, FacetCache& cache,
+                            std::vector<MeshPoint>& out) const {
+  out.clear();
+  // Held while the ball is within reach - radius of the cache's centre, less 1 % of the slack
+  // for the round-off of the distances.
+  const double slack = facet_cache_slack * radius;
+  if (cache.reach >= 0.0 && norm(p - cache.centre) + radius <= cache.reach - 0.01 * slack) {
+    if (cache.count < 0) {
+      mesh_.facets_within(p, radius, out);
+      return;
+    }
+    for (int k = 0; k < cache.count; ++k) {
+      const MeshPoint m = mesh_.facet_closest(cache.facet[k], p);
+      if (m.distance < radius) out.push_back(m);
+    }
+    return;
+  }
+  cache.centre = p;
+  cache.reach = radius + slack;
+  mesh_.facets_within(p, cache.reach, out);
+  const bool fits = out.size() <= static_cast<std::size_t>(FacetCache::capacity);
+  cache.count = fits ? static_cast<int>(out.size()) : -1;
+  for (int k = 0; fits && k < cache.count; ++k) cache.facet[k] = out[k].facet;
+  out.erase(std::remove_if(out.begin(), out.end(),
+                           [radius](const MeshPoint& m) { return !(m.distance < radius); }),
+            out.end());
+}
+
 int Liner::contacts(const Vec3& centre, double radius, double cos_angle, double sin_angle,
                     double omega, int part, WallHit* hits, int max_hits,
-                    MeshContactScratch& scratch) const {
+                    MeshContactScratch& scratch, FacetCache* cache) const {
   const double c = cos_angle, s = sin_angle;
   const Vec3 mill_centre{c * centre.x + s * centre.y, -s * centre.x + c * centre.y, centre.z};
   const auto to_lab = [c, s](const Vec3& m) {
@@ -206,7 +234,12 @@ int Liner::contacts(const Vec3& centre, double radius, double cos_angle, double 
   };
   std::vector<MeshContact>& found = scratch.found;
   found.clear();
-  mesh_contacts(mesh_, mill_centre, radius, crease_cos_, found, scratch);
+  if (cache) {
+    touching_facets(mill_centre, radius, *cache, scratch.touching);
+    select_mesh_contacts(mesh_, scratch.touching, mill_centre, radius, crease_cos_, found, scratch);
+  } else {
+    mesh_contacts(mesh_, mill_centre, radius, crease_cos_, found, scratch);
+  }
   if (static_cast<int>(found.size()) > max_hits)
     std::partial_sort(found.begin(), found.begin() + max_hits, found.end(),
                       [](const MeshContact& a, const MeshContact& b) {

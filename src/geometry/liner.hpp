@@ -31,6 +31,22 @@ inline constexpr double liner_outside_tolerance = 0.05;
 // its rims lie this close to the end plates.
 inline constexpr double replacing_shell_tolerance = 1e-6;
 
+// The facets near one ball, kept from step to step by the wall stage (one per wall candidate
+// and liner, WallContacts::facet_cache): every facet closer than `reach` to `centre` (mill
+// frame), in the tree's order. While the ball's centre stays within reach - radius of `centre`,
+// they include every facet it can touch (the triangle inequality), so the tree is asked again
+// only when the ball has moved (in the mill frame) by facet_cache_slack of its radius. The
+// facets it gives are those of TriangleMesh::facets_within, in the same order: the contacts are
+// the same bits. `count` < 0: more than `capacity` facets were near, the tree is asked.
+struct FacetCache {
+  static constexpr int capacity = 24;
+  Vec3 centre;
+  double reach = -1.0;  // < 0: empty
+  int count = 0;
+  int facet[capacity];
+};
+inline constexpr double facet_cache_slack = 0.2;  // of the ball's radius
+
 class Liner {
  public:
   Liner(TriangleMesh mesh, std::string part, double crease_angle_deg)
@@ -51,9 +67,11 @@ class Liner {
   // deepest first when there are more). `scratch` is the query's working storage, reused from
   // call to call (one per thread); the overload without it allocates its own.
   // The wall stage passes the angle's cosine and sine (Mill::cos_angle, sin_angle: computed once
-  // a step, not per ball); the overload with the angle computes them.
+  // a step, not per ball), and the ball's FacetCache (null: ask the tree); the overload with the
+  // angle computes them.
   int contacts(const Vec3& centre, double radius, double cos_angle, double sin_angle, double omega,
-               int part, WallHit* hits, int max_hits, MeshContactScratch& scratch) const;
+               int part, WallHit* hits, int max_hits, MeshContactScratch& scratch,
+               FacetCache* cache = nullptr) const;
   int contacts(const Vec3& centre, double radius, double angle, double omega, int part,
                WallHit* hits, int max_hits) const {
     MeshContactScratch scratch;
@@ -62,6 +80,11 @@ class Liner {
   }
 
  private:
+  // Every facet closer than `radius` to p (mill frame) into `out`, as TriangleMesh::facets_within
+  // gives them, through `cache`.
+  void touching_facets(const Vec3& p, double radius, FacetCache& cache,
+                       std::vector<MeshPoint>& out) const;
+
   TriangleMesh mesh_;
   std::string part_;
   double crease_cos_;

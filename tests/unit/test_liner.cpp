@@ -133,6 +133,80 @@ TEST_F(LinerPlacement, StlLiftersGiveTheAnalyticBarsContacts) {
   EXPECT_GT(compared, 1000);  // faces, top corners and the inside of the bars were met
 }
 
+// The wall stage's facet cache (FacetCache, Liner::contacts) must give the tree's contacts bit
+// for bit: a ball wandering in steps of 5-200 um among the tool's 20 bars and over flat meshes,
+// so that it stays in the cache's slack for a while and then leaves it: over 2 mm facets it
+// travels 8 mm (a stale list would miss the facets it reaches), over 0.4 mm facets more are
+// near than the cache holds (its overflow path). Compared: every field of every hit.
+TEST_F(LinerPlacement, FacetCacheGivesTheTreesContacts) {
+  const double y = -0.1, r = 0.0025;
+  const auto flat_mesh = [&](double cell, int half) {
+    std::vector<Triangle> facets;
+    for (int i = -half; i < half; ++i)
+      for (int k = -half; k < half; ++k) {
+        const Vec3 a{cell * i, y, cell * k}, b{cell * i, y, cell * (k + 1)},
+            c{cell * (i + 1), y, cell * k}, d{cell * (i + 1), y, cell * (k + 1)};
+        facets.push_back({a, b, c});
+        facets.push_back({c, b, d});
+      }
+    return Liner(TriangleMesh(facets, "flat"), "flat", default_crease_angle_deg);
+  };
+  const Liner lifters = load_liner(spec_of(write_lifters(), "mm", "lifters"), "", bounds());
+  const Liner coarse = flat_mesh(0.002, 8), fine = flat_mesh(4e-4, 20);
+  const double c = std::cos(0.7), s = std::sin(0.7), omega = 4.852;
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), size(5e-6, 2e-4);
+  const struct {
+    const Liner* liner;
+    Vec3 start;  // mill frame
+    bool pressed;
+    double wander;
+  } walks[] = {{&lifters, {0.0, -0.1322, 0.0}, false, 0.002},
+               {&coarse, {0.0, y + r, 0.0}, true, 0.008},
+               {&fine, {0.0, y + r, 0.0}, true, 0.002}};
+  for (const auto& walk : walks) {
+    FacetCache cache;
+    MeshContactScratch cached_scratch, tree_scratch;
+    Vec3 offset;
+    int touched = 0, overflowed = 0, refills = 0;
+    double last_reach_centre_x = 1e300;
+    for (int step = 0; step < 4000; ++step) {
+      Vec3 move{unit(rng), walk.pressed ? 0.0 : unit(rng), unit(rng)};
+      offset += (size(rng) / norm(move)) * move;
+      if (norm(offset) > walk.wander) offset = Vec3{};  // back to the start now and then
+      Vec3 at = walk.start + offset;
+      if (walk.pressed) at.y = y + r - 1e-5 * (1.5 + 0.5 * unit(rng));    // pressed on the mesh
+      const Vec3 centre{c * at.x - s * at.y, s * at.x + c * at.y, at.z};  // lab
+      WallHit with[max_wall_hits], without[max_wall_hits];
+      const int n = walk.liner->contacts(centre, r, c, s, omega, 3, with, max_wall_hits,
+                                         cached_scratch, &cache);
+      const int m =
+          walk.liner->contacts(centre, r, c, s, omega, 3, without, max_wall_hits, tree_scratch);
+      ASSERT_EQ(n, m) << walk.liner->part() << " step " << step;
+      for (int k = 0; k < n; ++k) {
+        EXPECT_EQ(with[k].facet, without[k].facet);
+        EXPECT_EQ(with[k].overlap, without[k].overlap);
+        for (int d = 0; d < 3; ++d) {
+          EXPECT_EQ(with[k].normal[d], without[k].normal[d]);
+          EXPECT_EQ(with[k].point[d], without[k].point[d]);
+          EXPECT_EQ(with[k].wall_velocity[d], without[k].wall_velocity[d]);
+        }
+      }
+      touched += n > 0;
+      overflowed += cache.count < 0;
+      refills += cache.centre.x != last_reach_centre_x;
+      last_reach_centre_x = cache.centre.x;
+    }
+    std::printf("[%s] touched %d of 4000 steps, cache refilled %d times, overflowed %d\n",
+                walk.liner->part().c_str(), touched, refills, overflowed);
+    EXPECT_GT(touched, 1000) << walk.liner->part() << ": the walk must touch the mesh";
+    EXPECT_GT(refills, 10) << walk.liner->part() << ": the walk must leave the slack";
+    EXPECT_LT(refills, 2000) << walk.liner->part() << ": and stay in it for a while";
+    if (walk.liner == &fine) EXPECT_EQ(overflowed, 4000) << "more facets near than it holds";
+    if (walk.liner == &coarse) EXPECT_EQ(overflowed, 0);
+  }
+}
+
 TEST_F(LinerPlacement, RotationAndOffsetPlaceTheMesh) {
   // One facet at x = 0.1; turned by 90 degrees about +z it lies at y = 0.1, then offset in z.
   const Triangle t{Vec3{0.1, -0.01, 0.0}, Vec3{0.1, 0.01, 0.0}, Vec3{0.1, 0.0, 0.01}};
