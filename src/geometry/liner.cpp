@@ -107,7 +107,10 @@ void check_shell_replacement(const TriangleMesh& mesh, const std::string& source
                              const LinerBounds& bounds) {
   const double radius = bounds.mill_radius, half = 0.5 * bounds.mill_length;
   const auto point = [](const Vec3& p) {
-    return "(" + metres(p.x) + ", " + metres(p.y) + ", " + metres(p.z) + ") m";
+    std::ostringstream text;  // not "(" + std::string: GCC 12 warns falsely (-Wrestrict)
+    text.precision(3);
+    text << "(" << p.x << ", " << p.y << ", " << p.z << ") m";
+    return text.str();
   };
   // Within the shell: the analytic shell stays the mill's outer bound (Mill::shell_touches).
   const double outer = radius * (1.0 + replacing_shell_tolerance);

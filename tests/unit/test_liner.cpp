@@ -202,8 +202,12 @@ TEST_F(LinerPlacement, FacetCacheGivesTheTreesContacts) {
     EXPECT_GT(touched, 1000) << walk.liner->part() << ": the walk must touch the mesh";
     EXPECT_GT(refills, 10) << walk.liner->part() << ": the walk must leave the slack";
     EXPECT_LT(refills, 2000) << walk.liner->part() << ": and stay in it for a while";
-    if (walk.liner == &fine) EXPECT_EQ(overflowed, 4000) << "more facets near than it holds";
-    if (walk.liner == &coarse) EXPECT_EQ(overflowed, 0);
+    if (walk.liner == &fine) {
+      EXPECT_EQ(overflowed, 4000) << "more facets near than it holds";
+    }
+    if (walk.liner == &coarse) {
+      EXPECT_EQ(overflowed, 0);
+    }
   }
 }
 

@@ -213,9 +213,10 @@ TEST(DemLiner, BallBouncesOnAFlatLinerWithHertzTimeAndTheRestitution) {
       const double duration = solver.time() - gap_now / separation - gap / speed;
       std::printf("[flat liner, %s, e = %.1f] contact %.6g s (Hertz %.6g), restitution %.6f\n",
                   where, e, duration, hertz_time, separation / speed);
-      if (e == 1.0)
+      if (e == 1.0) {
         EXPECT_NEAR(duration / hertz_time, 1.0, 1e-3)
             << where << ": the exact Hertz contact time (Johnson 1985); tolerance 0.1 %";
+      }
       EXPECT_NEAR(separation / speed / e, 1.0, e == 1.0 ? 1e-3 : 0.01)
           << where << ": the input restitution (Antypov & Elliott 2011)";
       EXPECT_NEAR(q.position[0].x, x, 1e-12) << where << ": a normal impact stays normal";
