@@ -82,15 +82,9 @@ int WallParts::nearest(const Vec3& point) const {
   return best;
 }
 
-double WallTorques::total() const {
-  double t = 0.0;
-  for (std::size_t p = 0; p < pressure.size(); ++p) t += pressure[p] + shear[p] + advection[p];
-  return t;
-}
-
 std::vector<double> WallTorques::by_part() const {
   std::vector<double> sum(pressure.size());
-  for (std::size_t p = 0; p < pressure.size(); ++p) sum[p] = pressure[p] + shear[p] + advection[p];
+  for (std::size_t p = 0; p < pressure.size(); ++p) sum[p] = part(static_cast<int>(p));
   return sum;
 }
 
@@ -263,7 +257,7 @@ WallTorques FluidWallTorque::torque(const FlowSolver& flow) const {
   const std::size_t parts = static_cast<std::size_t>(parts_.count());
   WallTorques t{std::vector<double>(parts, 0.0), std::vector<double>(parts, 0.0),
                 std::vector<double>(parts, 0.0)};
-  std::vector<double> pressure;
+  std::vector<double>& pressure = pressure_;
   flow.pressure(pressure);
   const std::vector<double>& alpha = flow.slurry_fraction();
   const std::vector<double>& density = flow.density();
@@ -284,7 +278,8 @@ WallTorques FluidWallTorque::torque(const FlowSolver& flow) const {
 
   // Cell viscosity as the predictor has it: molecular (of the mixture) plus eddy (the wall-function
   // viscosity in wall cells) in open cells, extended into the closed cells next to them.
-  std::vector<double> viscosity(g.cell_count());
+  std::vector<double>& viscosity = viscosity_;
+  viscosity.resize(g.cell_count());  // every cell written below
   const std::vector<double>* eddy = turbulence ? &turbulence->eddy_viscosity() : nullptr;
   for (std::size_t c = 0; c < viscosity.size(); ++c)
     viscosity[c] = mixture_value(alpha[c], fluid.slurry_viscosity, fluid.air_viscosity) +

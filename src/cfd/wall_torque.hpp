@@ -67,8 +67,7 @@ struct WallTorques {
     const auto i = static_cast<std::size_t>(p);
     return pressure[i] + shear[i] + advection[i];
   }
-  double total() const;
-  std::vector<double> by_part() const;  // the three added, per part
+  std::vector<double> by_part() const;  // part(p) for every part
 };
 
 class FluidWallTorque {
@@ -101,6 +100,8 @@ class FluidWallTorque {
   };
   const WallParts& parts_;
   std::vector<Patch> patches_;
+  // torque()'s cell arrays, kept from call to call (it runs every step of the window).
+  mutable std::vector<double> pressure_, viscosity_;
   // A side of an active face's control volume whose neighbour along `side_axis` (a face of the
   // same direction) is not predicted (a ghost, a wall or a mirror face): the predictor's viscous
   // stress and advective flux there are the wall's on the fluid.

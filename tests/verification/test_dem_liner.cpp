@@ -39,17 +39,6 @@
 namespace millsim::verification {
 namespace {
 
-MillSpec quick_lifter_mill() {
-  MillSpec s;
-  s.radius = 0.15;
-  s.length = 0.05;
-  s.lifter_count = 8;
-  s.lifter_height = 0.015;
-  s.lifter_width = 0.015;
-  s.lifter_face_angle_deg = 10.0;
-  return s;
-}
-
 // The closed mesh of the analytic bars: for each counter-clockwise polygon, two triangles per
 // side (outward normal: the edge turned clockwise) and two per end cap.
 std::vector<Triangle> bar_facets(const Mill& mill) {

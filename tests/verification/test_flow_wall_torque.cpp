@@ -13,6 +13,7 @@
 #include "cfd/wall_torque.hpp"
 #include "flow_support.hpp"
 #include "geometry/mill.hpp"
+#include "verification_support.hpp"
 
 namespace millsim::verification {
 namespace {
@@ -85,13 +86,7 @@ TEST(FlowWallTorque, TaylorCouetteTorqueOnEachCylinder) {
 // angular-momentum balance's drive torque; the bars must carry most of it.
 TEST(FlowWallTorque, PartsSumToTheAngularMomentumBalanceInALifterMill) {
   ensure_mpi_initialized();
-  MillSpec spec;
-  spec.radius = 0.15;
-  spec.length = 0.05;
-  spec.lifter_count = 8;
-  spec.lifter_height = 0.015;
-  spec.lifter_width = 0.015;
-  spec.lifter_face_angle_deg = 10.0;
+  const MillSpec spec = quick_lifter_mill();
   const double omega = 4.852;
   Mill mill(spec);
   MillFrameWall wall(mill);

@@ -59,6 +59,19 @@ inline std::vector<Triangle> flat_liner(double plane_y, double cell) {
   return facets;
 }
 
+// The quick slice's lifter mill (cases/quick/vof_lifters.toml): R = 0.15 m, L = 0.05 m, 8 bars
+// of 15 x 15 mm with faces at 10 deg.
+inline MillSpec quick_lifter_mill() {
+  MillSpec s;
+  s.radius = 0.15;
+  s.length = 0.05;
+  s.lifter_count = 8;
+  s.lifter_height = 0.015;
+  s.lifter_width = 0.015;
+  s.lifter_face_angle_deg = 10.0;
+  return s;
+}
+
 // Settings with the same material for particles and walls.
 inline DemSettings make_settings(double dt, Vec3 gravity, double youngs, double restitution,
                                  double friction, double rolling_friction, double skin) {
